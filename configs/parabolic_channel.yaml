@@ -1,0 +1,14 @@
+# Inviscid parabolic flow between slip plates, paper Sec. 3.2, Figs. 9-10: circular M4 kernel.
+scene:
+  name: parabolic_channel
+scheme:
+  name: density_homogenization
+  dt: 0.05
+  iterations: 4
+  correction: 8.0
+kernel:
+  name: m4
+wall_model:
+  name: normal_only
+viscosity:
+  name: none

@@ -1,0 +1,43 @@
+"""The M4 cubic B-spline (Monaghan & Lattanzio 1985), the paper's Eq. 2.
+
+    W(r, h) = sigma / h^2 * { 1 - 3/2 q^2 + 3/4 q^3     0 <= q < 1
+                              1/4 (2 - q)^3             1 <= q < 2
+                              0                         q >= 2 },   q = r / h,  sigma = 10 / (7 pi).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+from .base import Kernel
+
+
+@nb.njit(cache=True, inline="always")
+def m4_shape(q):
+    if q < 1.0:
+        return 1.0 - 1.5 * q * q + 0.75 * q * q * q
+    if q < 2.0:
+        t = 2.0 - q
+        return 0.25 * t * t * t
+    return 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def m4_dshape(q):
+    if q < 1.0:
+        return -3.0 * q + 2.25 * q * q
+    if q < 2.0:
+        t = 2.0 - q
+        return -0.75 * t * t
+    return 0.0
+
+
+class M4Kernel(Kernel):
+    name = "m4"
+    description = "circular M4 cubic B-spline, support 2h (paper Eq. 2)"
+    support = 2.0
+    sigma = 10.0 / (7.0 * math.pi)
+    shape = staticmethod(m4_shape)
+    dshape = staticmethod(m4_dshape)

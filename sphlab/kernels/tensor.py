@@ -1,0 +1,48 @@
+"""W and grad W of a displacement through a per-particle tensor G, for any kernel shape.
+
+G = diag(1/a, 1/b) R(-theta): theta is the major axis's angle from x, (a, b) the kernel's
+axis scales. Then q = |G r|, W = sigma det(G) w(q) and grad_r W = sigma det(G) w'(q) G^T G r / q,
+which is normal to the kernel's contours (not radial) whenever a != b.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def fill_tensor(theta, a, b, g00, g01, g10, g11):
+    """Per-particle G from the orientation angles, in place."""
+    for i in range(theta.size):
+        c = np.cos(theta[i])
+        s = np.sin(theta[i])
+        g00[i] = c / a
+        g01[i] = s / a
+        g10[i] = -s / b
+        g11[i] = c / b
+
+
+def tensor_arrays(theta, a, b):
+    g = tuple(np.empty_like(theta) for _ in range(4))
+    fill_tensor(theta, a, b, *g)
+    return g
+
+
+@nb.njit(cache=True, inline="always")
+def w_g(shape, sigma_det, rx, ry, g00, g01, g10, g11):
+    u = g00 * rx + g01 * ry
+    v = g10 * rx + g11 * ry
+    return sigma_det * shape(np.sqrt(u * u + v * v))
+
+
+@nb.njit(cache=True, inline="always")
+def grad_w_g(dshape, sigma_det, rx, ry, g00, g01, g10, g11):
+    """grad_r W at r = (rx, ry) = r_a - r_b, i.e. grad_a W_ab."""
+    u = g00 * rx + g01 * ry
+    v = g10 * rx + g11 * ry
+    q = np.sqrt(u * u + v * v)
+    if q <= 0.0:
+        return 0.0, 0.0
+    d = sigma_det * dshape(q) / q
+    return d * (g00 * u + g10 * v), d * (g01 * u + g11 * v)

@@ -1,0 +1,62 @@
+"""The stability monitor: a run that blows up or turns noisy ends cleanly with a reason.
+
+Cheap checks (non-finite values, runaway speed) run every step; the ones that need a profile or
+densities (density error, particles through walls, profile noise) run at every sample.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class MonitorParams(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    # Largest fluid speed allowed, in units of the scene's reference speed.
+    max_speed: float = Field(5.0, gt=0)
+    # Largest mean |rho - rho0| / rho0 over the fluid at a sample.
+    max_density_error: float = Field(0.1, gt=0)
+    # Fluid particles allowed through the walls (counted at each sample).
+    max_escaped: int = Field(0, ge=0)
+    # Profile noise: rms second difference of the sampled profile / sqrt(6), over U.
+    max_noise: float = Field(0.05, gt=0)
+
+
+def profile_noise(u: np.ndarray, U: float) -> float:
+    """Estimate of bin-to-bin noise: white noise of std s gives second differences of std s sqrt(6)."""
+    u = u[np.isfinite(u)]
+    if u.size < 3:
+        return 0.0
+    d2 = u[2:] - 2 * u[1:-1] + u[:-2]
+    return float(np.sqrt(np.mean(d2 * d2) / 6.0) / U)
+
+
+class Unstable(Exception):
+    """Raised inside a run to end it with status 'unstable'."""
+
+
+class StabilityMonitor:
+    def __init__(self, params: MonitorParams, speed_ref: float):
+        self.params = params
+        self.vmax = params.max_speed * speed_ref
+        self.U = speed_ref
+
+    def every_step(self, st) -> None:
+        vx, vy = st.p.vx[: st.nf], st.p.vy[: st.nf]
+        v2 = float(np.max(vx * vx + vy * vy)) if st.nf else 0.0
+        if not np.isfinite(v2) or not np.all(np.isfinite(st.p.x[: st.nf])):
+            raise Unstable(f"non-finite velocity or position at step {st.step} (t = {st.t:g})")
+        if v2 > self.vmax * self.vmax:
+            raise Unstable(f"speed {np.sqrt(v2):.3g} exceeds {self.vmax:.3g} at step {st.step} "
+                           f"(t = {st.t:g})")
+
+    def at_sample(self, st, row: dict) -> None:
+        p = self.params
+        if row["density_error"] > p.max_density_error:
+            raise Unstable(f"mean density error {row['density_error']:.3g} exceeds "
+                           f"{p.max_density_error:g} at t = {st.t:g}")
+        if row["escaped"] > p.max_escaped:
+            raise Unstable(f"{row['escaped']} fluid particles crossed a wall by t = {st.t:g}")
+        if row["noise"] > p.max_noise:
+            raise Unstable(f"profile noise {row['noise']:.3g} exceeds {p.max_noise:g} at t = {st.t:g}")

@@ -1,0 +1,239 @@
+"""Cell lists and neighbour lists, O(N), periodic along any axis.
+
+A neighbour list is a dense (N, capacity) table of neighbour indices with a count per row
+(particle i gathers from row i, so parallel loops never race). It follows JAX-MD's split:
+:meth:`NeighborList.allocate` sizes it, :meth:`NeighborList.update` refills it in place and
+reports overflow as a flag, never silently; ``update`` grows the table and retries.
+
+Searches are circular (radius r). An elliptic support is searched with the circle of its major
+semi-axis and then, in :func:`build_elliptic`, the exact test: the pair (a, b) is kept when b
+lies inside a's ellipse or a inside b's (the union, so the list stays symmetric).
+A list built with a skin stays valid while no particle has moved more than skin / 2.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from .space import min_image
+
+
+@nb.njit(cache=True)
+def _grid(x, y, origin, period, radius):
+    """Cells of side >= radius along each axis, and the bounds of the open axes."""
+    # An open axis spans the particles' extent, so one far-flung particle (a run blowing up)
+    # would ask for an absurd number of cells (MemoryError, or an int overflow). Cap the grid at
+    # a few cells per particle by merging cells along the longer axis: wider cells stay correct
+    # (width >= radius), only slower, and the cap is far above the cell count of any
+    # well-behaved particle set.
+    limit = 4 * x.size + 64
+    lo = np.empty(2)
+    ncell = np.empty(2, np.int64)
+    width = np.empty(2)
+    extent = np.empty(2)
+    for k in range(2):
+        c = x if k == 0 else y
+        if period[k] > 0.0:
+            lo[k] = origin[k]
+            extent[k] = period[k]
+        else:
+            lo[k] = c.min() if c.size else 0.0
+            extent[k] = (c.max() - lo[k]) if c.size else 0.0
+        n = extent[k] / radius if radius > 0 else 1.0
+        ncell[k] = max(int(np.floor(n)), 1) if n < limit else limit  # also for inf, NaN
+    while ncell[0] * ncell[1] > limit:
+        k = 0 if ncell[0] >= ncell[1] else 1
+        ncell[k] = max(ncell[k] // 2, 1)
+    for k in range(2):
+        width[k] = extent[k] / ncell[k] if extent[k] > 0 else 1.0
+    return lo, ncell, width
+
+
+@nb.njit(cache=True)
+def _cell_of(x, y, lo, ncell, width, period):
+    n = x.size
+    cell = np.empty(n, np.int64)
+    for i in range(n):
+        ix = int(np.floor((x[i] - lo[0]) / width[0]))
+        iy = int(np.floor((y[i] - lo[1]) / width[1]))
+        # Periodic axes wrap; open axes clamp (a particle beyond the edge still lies within
+        # one cell width of its neighbours in the edge cell).
+        if period[0] > 0.0:
+            ix %= ncell[0]
+        ix = min(max(ix, 0), ncell[0] - 1)
+        if period[1] > 0.0:
+            iy %= ncell[1]
+        iy = min(max(iy, 0), ncell[1] - 1)
+        cell[i] = ix * ncell[1] + iy
+    return cell
+
+
+@nb.njit(cache=True)
+def cell_list(x, y, origin, period, radius):
+    """Counting sort of the particles by cell: (order, start, ncell, cell index per particle)."""
+    lo, ncell, width = _grid(x, y, origin, period, radius)
+    cell = _cell_of(x, y, lo, ncell, width, period)
+    nc = ncell[0] * ncell[1]
+    start = np.zeros(nc + 1, np.int64)
+    for i in range(x.size):
+        start[cell[i] + 1] += 1
+    for c in range(nc):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(x.size, np.int64)
+    for i in range(x.size):
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return order, start, ncell, cell
+
+
+@nb.njit(cache=True, inline="always")
+def _axis_span(n):
+    """Neighbour-cell offsets along an axis: -1..1, or every cell when there are fewer than 3."""
+    if n >= 3:
+        return -1, 2, False
+    return 0, n, True
+
+
+@nb.njit(cache=True, parallel=True)
+def _fill(x, y, period, radius, order, start, ncell, cell, table, counts,
+          tensor, g00, g01, g10, g11, qmax):
+    """Fill each particle's row; return the largest row length found (overflow if > capacity)."""
+    n = x.size
+    cap = table.shape[1]
+    r2 = radius * radius
+    q2 = qmax * qmax
+    longest = np.zeros(n, np.int64)
+    ax0, ax1, axall = _axis_span(ncell[0])
+    ay0, ay1, ayall = _axis_span(ncell[1])
+    for i in nb.prange(n):
+        ci = cell[i] // ncell[1]
+        cj = cell[i] % ncell[1]
+        k = 0
+        for dx in range(ax0, ax1):
+            cx = dx if axall else ci + dx
+            if cx < 0 or cx >= ncell[0]:
+                if period[0] > 0.0:
+                    cx %= ncell[0]
+                else:
+                    continue
+            for dy in range(ay0, ay1):
+                cy = dy if ayall else cj + dy
+                if cy < 0 or cy >= ncell[1]:
+                    if period[1] > 0.0:
+                        cy %= ncell[1]
+                    else:
+                        continue
+                c = cx * ncell[1] + cy
+                for s in range(start[c], start[c + 1]):
+                    j = order[s]
+                    if j == i:
+                        continue
+                    rx = min_image(x[i] - x[j], period[0])
+                    ry = min_image(y[i] - y[j], period[1])
+                    if rx * rx + ry * ry >= r2:
+                        continue
+                    if tensor:
+                        ui = g00[i] * rx + g01[i] * ry
+                        vi = g10[i] * rx + g11[i] * ry
+                        uj = g00[j] * rx + g01[j] * ry
+                        vj = g10[j] * rx + g11[j] * ry
+                        if ui * ui + vi * vi >= q2 and uj * uj + vj * vj >= q2:
+                            continue
+                    if k < cap:
+                        table[i, k] = j
+                    k += 1
+        counts[i] = min(k, cap)
+        longest[i] = k
+    return longest.max() if n else 0
+
+
+class NeighborList:
+    """A reusable neighbour list: allocate once, update as particles move."""
+
+    def __init__(self, radius: float, skin: float = 0.0, capacity: int = 0, slack: float = 1.25):
+        self.radius = float(radius)
+        self.skin = float(skin)
+        self.slack = slack
+        self.table = np.zeros((0, max(capacity, 1)), np.int32)
+        self.counts = np.zeros(0, np.int32)
+        self.ref_x = self.ref_y = None
+        self.n_builds = 0
+        self.overflowed = 0  # how often a fill overflowed and the table had to grow
+
+    @property
+    def cutoff(self) -> float:
+        return self.radius + self.skin
+
+    def allocate(self, x, y, origin, period, tensor=None, qmax=0.0) -> "NeighborList":
+        """Size the table from the particles as they are now (the slack absorbs later growth)."""
+        self.table = np.zeros((x.size, max(self.table.shape[1], 1)), np.int32)
+        self.counts = np.zeros(x.size, np.int32)
+        self.update(x, y, origin, period, tensor, qmax, force=True)
+        cap = int(np.ceil(self.counts.max(initial=1) * self.slack)) + 2
+        if cap > self.table.shape[1]:
+            self.table = np.zeros((x.size, cap), np.int32)
+            self.update(x, y, origin, period, tensor, qmax, force=True)
+        return self
+
+    def needs_update(self, x, y, period) -> bool:
+        if self.ref_x is None or self.ref_x.size != x.size:
+            return True
+        if self.skin <= 0.0:
+            return True
+        return _max_shift(x, y, self.ref_x, self.ref_y, period) > 0.5 * self.skin
+
+    def update(self, x, y, origin, period, tensor=None, qmax=0.0, force=False) -> bool:
+        """Rebuild if needed; returns True when it rebuilt. Overflow grows the table and refills."""
+        if not force and not self.needs_update(x, y, period):
+            return False
+        if self.table.shape[0] != x.size:
+            self.table = np.zeros((x.size, self.table.shape[1]), np.int32)
+            self.counts = np.zeros(x.size, np.int32)
+        use_g = tensor is not None
+        g = tensor if use_g else (np.zeros(1),) * 4
+        order, start, ncell, cell = cell_list(x, y, origin, period, self.cutoff)
+        while True:
+            longest = _fill(x, y, period, self.cutoff, order, start, ncell, cell,
+                            self.table, self.counts, use_g, g[0], g[1], g[2], g[3], qmax)
+            if longest <= self.table.shape[1]:
+                break
+            self.overflowed += 1
+            self.table = np.zeros((x.size, int(longest * self.slack) + 2), np.int32)
+        self.ref_x, self.ref_y = x.copy(), y.copy()
+        self.n_builds += 1
+        return True
+
+    def pairs(self) -> set[tuple[int, int]]:
+        """The ordered pairs (i, j) as a Python set: for tests and small diagnostics only."""
+        return {(i, int(j)) for i in range(self.counts.size)
+                for j in self.table[i, : self.counts[i]]}
+
+
+@nb.njit(cache=True)
+def _max_shift(x, y, x0, y0, period):
+    m = 0.0
+    for i in range(x.size):
+        dx = min_image(x[i] - x0[i], period[0])
+        dy = min_image(y[i] - y0[i], period[1])
+        m = max(m, dx * dx + dy * dy)
+    return np.sqrt(m)
+
+
+def build(x, y, origin, period, radius) -> NeighborList:
+    """A one-shot circular neighbour list of the given radius."""
+    return NeighborList(radius).allocate(np.asarray(x, float), np.asarray(y, float),
+                                         np.asarray(origin, float), np.asarray(period, float))
+
+
+def build_elliptic(x, y, origin, period, g00, g01, g10, g11, qmax, radius) -> NeighborList:
+    """A one-shot list for per-particle elliptic supports |G r| < qmax (union of both ellipses).
+
+    ``radius`` must be at least the largest semi-axis of any support (qmax times the largest
+    axis scale), so that the circular pre-search misses no pair.
+    """
+    tensor = tuple(np.asarray(a, float) for a in (g00, g01, g10, g11))
+    return NeighborList(radius).allocate(np.asarray(x, float), np.asarray(y, float),
+                                         np.asarray(origin, float), np.asarray(period, float),
+                                         tensor, float(qmax))

@@ -1,0 +1,20 @@
+"""Orientation strategies: the direction of each fluid particle's kernel major axis.
+
+A strategy fills ``particles.theta`` (the major axis's angle from x) once per time step, before
+the corrector; it sees the particles, the current neighbour list and the scene. Only elliptic
+kernels care; for a circular kernel every strategy is equivalent.
+"""
+
+from typing import ClassVar
+
+from ..registry import Plugin
+
+
+class Orientation(Plugin):
+    family = "orientation"
+    # True when the strategy needs the neighbour list at x(t) (e.g. neighbourhood averages).
+    needs_neighbors: ClassVar[bool] = False
+
+    def update(self, state) -> None:
+        """Set ``state.p.theta[:state.nf]`` for the step about to be taken."""
+        raise NotImplementedError

@@ -1,0 +1,144 @@
+"""One registry per plugin family, filled from entry points.
+
+Every plugin, built-in or third-party, is a class with a ``name``, a one-line ``description``
+and a pydantic ``Params`` model, published under one of the entry-point groups below. The
+built-in plugins are declared in sphlab's own pyproject.toml, so they load exactly like anyone
+else's; nothing in the engine names an individual plugin.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Any, ClassVar
+
+from pydantic import BaseModel, ConfigDict
+
+from .errors import PluginError
+
+
+class Params(BaseModel):
+    """Base of every plugin's parameter model: unknown keys are errors, values are checked."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Plugin:
+    """Base of all plugins. Subclasses set ``name``, ``description`` and ``Params``."""
+
+    family: ClassVar[str] = ""
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    Params: ClassVar[type[Params]] = Params
+
+    def __init__(self, params: Params | None = None):
+        self.params = params if params is not None else self.Params()
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.params!r})"
+
+
+@dataclass
+class Entry:
+    cls: type[Plugin]
+    origin: str  # "distribution x.y (entry point name = module:attr)"
+
+
+@dataclass
+class Registry:
+    """Name -> plugin class for one family."""
+
+    family: str
+    group: str
+    entries: dict[str, Entry] = field(default_factory=dict)
+
+    def add(self, cls: type[Plugin], origin: str) -> None:
+        if not cls.name:
+            raise PluginError(f"{origin}: plugin class {cls.__qualname__} has no name")
+        if cls.name in self.entries:
+            prior = self.entries[cls.name].origin
+            raise PluginError(
+                f"two {self.family} plugins are named {cls.name!r}: {prior} and {origin}"
+            )
+        self.entries[cls.name] = Entry(cls, origin)
+
+    def names(self) -> list[str]:
+        return sorted(self.entries)
+
+    def nearest(self, name: str) -> list[str]:
+        """Registered names, the closest to ``name`` first."""
+        close = difflib.get_close_matches(name, self.names(), n=len(self.entries), cutoff=0.0)
+        return close or self.names()
+
+    def get(self, name: str) -> type[Plugin]:
+        return self.entries[name].cls
+
+    def create(self, section: BaseModel) -> Plugin:
+        """Instantiate the plugin a validated config section names."""
+        cls = self.get(section.name)
+        values = section.model_dump(exclude={"name"})
+        return cls(cls.Params(**values))
+
+
+# family -> entry-point group. The order is the order of a config file's sections.
+FAMILIES: dict[str, str] = {
+    "scene": "sphlab.scenes",
+    "scheme": "sphlab.schemes",
+    "kernel": "sphlab.kernels",
+    "wall_model": "sphlab.wall_models",
+    "viscosity": "sphlab.viscosity",
+    "orientation": "sphlab.orientations",
+}
+
+_REGISTRIES: dict[str, Registry] | None = None
+
+
+def _entry_points(group: str):
+    return metadata.entry_points(group=group)
+
+
+def _load(group: str, family: str) -> Registry:
+    reg = Registry(family, group)
+    for ep in sorted(_entry_points(group), key=lambda e: (e.dist.name if e.dist else "", e.name)):
+        dist = f"{ep.dist.name} {ep.dist.version}" if ep.dist else "unknown distribution"
+        origin = f"{dist} (entry point {ep.name} = {ep.value})"
+        try:
+            cls = ep.load()
+        except Exception as exc:  # a third party's import error must name its source
+            raise PluginError(f"{origin} failed to import: {type(exc).__name__}: {exc}") from exc
+        if not (isinstance(cls, type) and issubclass(cls, Plugin)):
+            raise PluginError(f"{origin} is not a sphlab Plugin class")
+        if cls.family and cls.family != family:
+            raise PluginError(f"{origin} is a {cls.family} plugin in the {family} group {group}")
+        if cls.name != ep.name:
+            raise PluginError(f"{origin}: the entry point is named {ep.name!r} but the plugin {cls.name!r}")
+        reg.add(cls, origin)
+    return reg
+
+
+def registries(reload: bool = False) -> dict[str, Registry]:
+    """All families, discovered once per process."""
+    global _REGISTRIES
+    if _REGISTRIES is None or reload:
+        regs = {family: _load(group, family) for family, group in FAMILIES.items()}
+        if not regs["kernel"].entries:
+            raise PluginError(
+                "no kernel plugins found: sphlab's own entry points are missing. "
+                "Install the package (pip install -e .) rather than running it from the source tree."
+            )
+        _REGISTRIES = regs
+    return _REGISTRIES
+
+
+def registry(family: str) -> Registry:
+    return registries()[family]
+
+
+def describe_params(cls: type[Plugin]) -> list[dict[str, Any]]:
+    """The parameters of a plugin, for `sphlab plugins`."""
+    out = []
+    for key, f in cls.Params.model_fields.items():
+        out.append({"key": key, "type": getattr(f.annotation, "__name__", str(f.annotation)),
+                    "default": f.default, "help": f.description or ""})
+    return out

@@ -1,0 +1,129 @@
+"""Free vortex in a concentric annulus (paper Sec. 3.4, Figs. 14-15).
+
+u_theta = C / r with C = 26, so u = 1 at the inner wall r = 26; slip walls inside and out. An
+inviscid fluid keeps the free vortex; numerical viscosity drives it towards solid-body rotation,
+u_t = nu_num (u_rr + u_r / r - u / r^2) with zero shear stress d(u/r)/dr = 0 at both walls.
+Particles sit on concentric rings one spacing apart. The paper adds, "for faster convergence",
+the centripetal acceleration's velocity dt * (-|v|^2 / r) along the outward radius to the
+predictor; ``centripetal`` switches it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field, model_validator
+
+from ..diagnostics import diffusion
+from ..diagnostics.profiles import azimuthal_velocity, bin_edges, bin_profile
+from ..particles import WALL, Particles
+from ..space import Domain
+from .base import Scene, SceneParams
+
+
+class AnnulusParams(SceneParams):
+    r_in: float = Field(26.0, gt=0, description="inner wall radius")
+    # The paper does not print the outer radius: the smallest that leaves nu_num unchanged.
+    r_out: float = Field(40.0, gt=0, description="outer wall radius")
+    circulation: float = Field(26.0, gt=0, description="C of u_theta = C / r")
+    centripetal: bool = Field(True, description="add the paper's centripetal predictor term")
+
+    @model_validator(mode="after")
+    def _radii(self):
+        if self.r_out <= self.r_in + 2 * self.dx:
+            raise ValueError(f"r_out ({self.r_out}) must exceed r_in + 2 dx ({self.r_in + 2 * self.dx})")
+        return self
+
+
+def _rings(radii, dx, rng, jitter):
+    xs, ys, rs = [], [], []
+    for r in radii:
+        n = max(int(round(2 * np.pi * r / dx)), 3)
+        phi = rng.uniform(0, 2 * np.pi) + 2 * np.pi * np.arange(n) / n
+        rr = r + rng.uniform(-jitter, jitter, n) * dx if jitter else np.full(n, r)
+        phi = phi + rng.uniform(-jitter, jitter, n) * dx / r if jitter else phi
+        xs.append(rr * np.cos(phi))
+        ys.append(rr * np.sin(phi))
+        rs.append(np.full(n, r))
+    return np.concatenate(xs), np.concatenate(ys), np.concatenate(rs)
+
+
+class Annulus(Scene):
+    name = "annulus"
+    description = "free vortex u = C/r between slip circular walls (paper Figs. 14-15)"
+    Params = AnnulusParams
+    default_t_end = 1000.0
+    default_sample_every = 50.0
+    profile_coord = "r"
+    paper_figure = "Fig. 15"
+
+    def _dr(self):
+        prm = self.params
+        n = max(int(round((prm.r_out - prm.r_in) / prm.dx)), 1)
+        return n, (prm.r_out - prm.r_in) / n
+
+    def build(self, kernel, rng):
+        prm = self.params
+        n, dr = self._dr()
+        rows = int(np.ceil(kernel.radius / dr))
+        fx, fy, _ = _rings(prm.r_in + (np.arange(n) + 0.5) * dr, prm.dx, rng, prm.jitter)
+        ix, iy, _ = _rings(prm.r_in - (np.arange(rows) + 0.5) * dr, prm.dx, rng, 0.0)
+        ox, oy, _ = _rings(prm.r_out + (np.arange(rows) + 0.5) * dr, prm.dx, rng, 0.0)
+        fluid = Particles.allocate(fx.size)
+        fluid.x[:], fluid.y[:] = fx, fy
+        walls = Particles.allocate(ix.size + ox.size)
+        walls.x[:] = np.concatenate([ix, ox])
+        walls.y[:] = np.concatenate([iy, oy])
+        walls.kind[:] = WALL
+        r = np.hypot(walls.x, walls.y)
+        sign = np.where(np.arange(r.size) < ix.size, 1.0, -1.0)  # normals point into the fluid
+        walls.nx[:] = sign * walls.x / r
+        walls.ny[:] = sign * walls.y / r
+        p = Particles.concat(fluid, walls)
+        p.m[:] = prm.dx * dr
+        p.rho[:] = 1.0
+        R = prm.r_out + (rows + 1) * dr
+        return p, fluid.x.size, Domain((-R, -R), (R, R), (False, False))
+
+    def initial_velocity(self, p, nf):
+        x, y = p.x[:nf], p.y[:nf]
+        r2 = x * x + y * y
+        c = self.params.circulation
+        p.vx[:nf] = -c * y / r2
+        p.vy[:nf] = c * x / r2
+
+    def predictor(self, st, vx, vy, dt):
+        if not self.params.centripetal:
+            return
+        x, y = st.p.x[: st.nf], st.p.y[: st.nf]
+        r = np.hypot(x, y)
+        k = -dt * (vx * vx + vy * vy) / (r * r)  # dt * (-|v|^2 / r) along x / r
+        vx += k * x
+        vy += k * y
+
+    def reference_speed(self) -> float:
+        return self.params.circulation / self.params.r_in
+
+    def profile(self, st):
+        nf, p = st.nf, st.p
+        r, ut = azimuthal_velocity(p.x[:nf], p.y[:nf], p.vx[:nf], p.vy[:nf], 0.0, 0.0)
+        edges = bin_edges(self.params.r_in, self.params.r_out, self._dr()[1])
+        centers, mean, _ = bin_profile(r, ut, edges)
+        return centers, mean
+
+    def escaped(self, st) -> int:
+        r = np.hypot(st.p.x[: st.nf], st.p.y[: st.nf])
+        return int(np.count_nonzero((r < self.params.r_in) | (r > self.params.r_out)))
+
+    def measure(self, samples, nu):
+        prm = self.params
+        r = samples[0][1]
+        u_init = prm.circulation / r
+        times = np.array([s[0] for s in samples[1:]])
+        profiles = np.array([s[2] for s in samples[1:]])
+        fit = diffusion.fit_nu(diffusion.annulus, r, u_init, times, profiles, prm.r_in, prm.r_out)
+        u_end = samples[-1][2]
+        return {
+            "nu_num": fit["nu_num"],
+            "nu_num_rms": fit["rms"],
+            "velocity_retention": float(u_end[0] / samples[0][2][0]),
+        }

@@ -1,0 +1,76 @@
+"""The periodic strip between two plane walls that three of the paper's cases share.
+
+Fluid fills 0 <= y <= H, periodic in x over ``length``; wall particles sit in rows below y = 0
+and above y = H, half a spacing from the wall surface, as many rows as the kernel's support needs.
+The wall surface (y = 0, y = H) is the plane halfway between the wall row and the first fluid row.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from ..diagnostics.profiles import bin_edges, bin_profile
+from ..particles import WALL, Particles
+from ..space import Domain
+from .base import Scene, SceneParams, lattice_density, square_lattice
+
+
+class ChannelParams(SceneParams):
+    # Periodic length in x: the smallest that leaves the measured result unchanged
+    # (studies/scene_size.yaml); the kernel support must fit twice into it.
+    length: float = Field(20.0, gt=0, description="periodic length in x")
+    # Channel height: 37.68, where the paper's parabola vanishes (its height is not printed).
+    height: float = Field(37.68, gt=0, description="distance between the wall surfaces")
+
+
+class ChannelScene(Scene):
+    Params = ChannelParams
+    bottom_noslip: bool = False
+    top_noslip: bool = False
+
+    def _grid(self):
+        prm = self.params
+        nx = max(int(round(prm.length / prm.dx)), 1)
+        ny = max(int(round(prm.height / prm.dx)), 1)
+        return nx, ny, prm.length / nx, prm.height / ny
+
+    def lattice_density(self, kernel) -> float:
+        nx, ny, dx, dy = self._grid()
+        return lattice_density(kernel, dx, dy)
+
+    def build(self, kernel, rng):
+        prm = self.params
+        nx, ny, dx, dy = self._grid()
+        H, L = prm.height, prm.length
+        fx, fy = square_lattice(0.0, L, nx, 0.0, H, ny)
+        fx += rng.uniform(-prm.jitter, prm.jitter, fx.size) * dx
+        fy += rng.uniform(-prm.jitter, prm.jitter, fy.size) * dy
+        rows = int(np.ceil(kernel.radius / dy))
+        bx, by = square_lattice(0.0, L, nx, -rows * dy, 0.0, rows)
+        tx, ty = square_lattice(0.0, L, nx, H, H + rows * dy, rows)
+        fluid = Particles.allocate(fx.size)
+        fluid.x[:], fluid.y[:] = fx, fy
+        walls = Particles.allocate(bx.size + tx.size)
+        walls.x[:] = np.concatenate([bx, tx])
+        walls.y[:] = np.concatenate([by, ty])
+        walls.kind[:] = WALL
+        nb = bx.size
+        walls.ny[:nb], walls.ny[nb:] = 1.0, -1.0
+        walls.noslip[:nb], walls.noslip[nb:] = int(self.bottom_noslip), int(self.top_noslip)
+        p = Particles.concat(fluid, walls)
+        p.m[:] = dx * dy
+        p.rho[:] = 1.0
+        self._n_bottom = nb
+        domain = Domain((0.0, -rows * dy), (L, H + rows * dy), (True, False))
+        return p, fluid.x.size, domain
+
+    def profile(self, st):
+        nf = st.nf
+        edges = bin_edges(0.0, self.params.height, self._grid()[3])
+        centers, mean, _ = bin_profile(st.p.y[:nf], st.p.vx[:nf], edges)
+        return centers, mean
+
+    def escaped(self, st) -> int:
+        y = st.p.y[: st.nf]
+        return int(np.count_nonzero((y < 0.0) | (y > self.params.height)))

@@ -1,0 +1,136 @@
+"""The paper's incompressible scheme: density homogenisation by a predictor-corrector loop.
+
+Fukunishi et al. 2019, Sec. 2.1 and Fig. 1. Each time step:
+
+1. Predictor (Eq. 3): v^(0) = v(t) + dt a_explicit, with v(t) the last step's displacement over
+   dt, the viscous acceleration of the viscosity operator and the scene's predictor terms.
+2. Repeat N times: tentative move x* = x(t) + v^(n) dt; summation density rho* at x* (Eq. 1);
+   velocity correction (Eq. 4) dv = -C sum_b m_b [p_a + p_b] grad_a W_ab with
+   p = (rho* - rho0) / rho*^2; v^(n+1) = v^(n) + dv (Eq. 5).
+3. Final move x(t + dt) = x(t) + v^(N) dt.
+
+C (``correction``) and N (``iterations``) are not given in the paper; they decide accuracy and
+stability and so are parameters of every study.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from ..registry import Params
+from ..space import wrap
+from . import Scheme
+from .passes import correction_pass, density_pass, viscosity_pass
+
+
+class DHParams(Params):
+    # Time step in units of h / U. The paper: 0.05 (channels), 0.25 (Rayleigh flow, annulus).
+    dt: float = Field(0.05, gt=0, description="time step (h/U)")
+    # N, corrector iterations per step.
+    iterations: int = Field(4, ge=1, le=200, description="corrector iterations N per step")
+    # C, strength of the velocity correction (Eq. 4), in h^4 / (m t) units: C dt is the push.
+    correction: float = Field(1.0, gt=0, description="corrector strength C (Eq. 4)")
+    # Target density; null: the summation density of the scene's ideal lattice.
+    rho0: float | None = Field(None, gt=0, description="target density; null: lattice value")
+    # rho0 is lowered by this fraction: a small background pressure that keeps strong
+    # corrections quiet (method.md, pitfalls).
+    background: float = Field(0.0, ge=0, lt=0.5, description="fraction by which rho0 is lowered")
+    # Steps of homogenisation at rest before t = 0, from the jittered lattice.
+    relax_steps: int = Field(100, ge=0, description="relaxation steps before t = 0")
+    # Neighbour-list skin, in h: lists are reused until a particle moves skin / 2.
+    skin: float = Field(0.3, ge=0, description="neighbour-list skin (h)")
+
+
+class DensityHomogenization(Scheme):
+    name = "density_homogenization"
+    description = "the paper's incompressible SPH: predictor + N density-homogenising corrections"
+    Params = DHParams
+
+    def prepare(self, st) -> None:
+        rho_lattice = st.scene.lattice_density(st.kernel)
+        rho0 = self.params.rho0 if self.params.rho0 is not None else rho_lattice
+        self.rho0 = rho0 * (1.0 - self.params.background)
+        nf, n = st.nf, len(st.p)
+        self._work = {k: np.zeros(n) for k in ("xs", "ys")}
+        self._work.update({k: np.zeros(nf) for k in ("vx", "vy", "dvx", "dvy", "ax", "ay")})
+
+    def density(self, st, x, y) -> None:
+        """Summation density of every particle at positions (x, y), into st.p.rho."""
+        p, k = st.p, st.kernel
+        table, counts = st.neighbors_at(x, y)
+        density_pass(k.shape, k.shape(0.0), st.iso, x, y, p.m, st.sdet, *st.g, table, counts,
+                     st.period, len(p), p.rho)
+
+    def correct(self, st, x, y, c, out_x, out_y) -> None:
+        p, k = st.p, st.kernel
+        table, counts = st.nl.table, st.nl.counts
+        correction_pass(k.dshape, st.wall_model.project, st.iso, x, y, p.m, p.rho, p.kind,
+                        p.nx, p.ny, st.sdet, *st.g, table, counts, st.period, st.nf, c,
+                        self.rho0, out_x, out_y)
+
+    def viscous(self, st, out_x, out_y) -> None:
+        """Explicit viscous acceleration at x(t), with densities at x(t)."""
+        p, k, v = st.p, st.kernel, st.viscosity
+        self.density(st, p.x, p.y)
+        h = k.params.h
+        viscosity_pass(v.pair, k.dshape, st.iso, p.x, p.y, p.vx, p.vy, p.m, p.rho, p.kind,
+                       p.noslip, st.sdet, *st.g, st.nl.table, st.nl.counts, st.period, st.nf,
+                       v.params.nu, v.params.eta2 * h * h, h * h, out_x, out_y)
+
+    def step(self, st, at_rest: bool = False) -> None:
+        """One time step; ``at_rest`` (the relaxation) drops explicit terms and stops the walls."""
+        prm, p, nf, w = self.params, st.p, st.nf, self._work
+        dt = prm.dt
+        if at_rest:
+            p.vx[nf:] = 0.0
+            p.vy[nf:] = 0.0
+        else:
+            st.scene.set_walls(st, st.t + dt)
+        st.neighbors_at(p.x, p.y)
+        st.orientation.update(st)
+        st.update_tensor()
+
+        vx, vy = w["vx"], w["vy"]
+        vx[:] = p.vx[:nf]
+        vy[:] = p.vy[:nf]
+        if not at_rest:
+            if st.viscosity.active:
+                self.viscous(st, w["ax"], w["ay"])
+                vx += dt * w["ax"]
+                vy += dt * w["ay"]
+            st.scene.predictor(st, vx, vy, dt)
+
+        xs, ys = w["xs"], w["ys"]
+        # Wall particles go straight to their place at t + dt; fluid moves tentatively.
+        xs[nf:] = p.x[nf:] + dt * p.vx[nf:]
+        ys[nf:] = p.y[nf:] + dt * p.vy[nf:]
+        for _ in range(prm.iterations):
+            xs[:nf] = p.x[:nf] + dt * vx
+            ys[:nf] = p.y[:nf] + dt * vy
+            self.density(st, xs, ys)
+            self.correct(st, xs, ys, prm.correction, w["dvx"], w["dvy"])
+            vx += w["dvx"]
+            vy += w["dvy"]
+
+        p.x[:nf] += dt * vx
+        p.y[:nf] += dt * vy
+        p.x[nf:] = xs[nf:]
+        p.y[nf:] = ys[nf:]
+        p.vx[:nf] = vx
+        p.vy[:nf] = vy
+        wrap(p.x, p.y, st.origin, st.period)
+        st.t += dt
+        st.step += 1
+
+    def relax(self, st, steps: int) -> None:
+        """Homogenise the jittered lattice at rest: fluid velocities are zeroed every step."""
+        p, nf = st.p, st.nf
+        for _ in range(steps):
+            p.vx[:nf] = 0.0
+            p.vy[:nf] = 0.0
+            self.step(st, at_rest=True)
+            st.t -= self.params.dt
+            st.step -= 1
+        p.vx[:nf] = 0.0
+        p.vy[:nf] = 0.0

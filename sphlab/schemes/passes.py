@@ -1,0 +1,132 @@
+"""The compiled pair loops every scheme is made of.
+
+Each pass gathers, for each particle a, a sum over the rows of a neighbour table, so the loops
+are parallel without racing writes and give the same bits on every run with one thread.
+The kernel enters as its compiled shape functions and per-particle tensors G (see
+:mod:`sphlab.kernels.tensor`); the pair kernel is symmetrised as the mean of the two particles'
+kernels, W_ab = (W(r; G_a) + W(r; G_b)) / 2, which makes every gradient term antisymmetric in
+(a, b) and so conserves linear momentum. For an isotropic kernel the two halves are equal and
+the second evaluation is skipped.
+
+Wall particles of the scene take part in all sums. In the pair terms a wall particle b takes
+the fluid particle's density (a mirror: rho_b := rho_a), because a wall row's own summation
+density is cut off by the edge of the wall and would pull fluid into the wall.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..kernels.tensor import grad_w_g, w_g
+from ..particles import WALL
+from ..space import min_image
+
+
+@nb.njit(cache=True, inline="always")
+def pair_w(shape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
+    wa = w_g(shape, sa, rx, ry, ga0, ga1, ga2, ga3)
+    if iso:
+        return wa
+    return 0.5 * (wa + w_g(shape, sb, rx, ry, gb0, gb1, gb2, gb3))
+
+
+@nb.njit(cache=True, inline="always")
+def pair_grad(dshape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
+    gx, gy = grad_w_g(dshape, sa, rx, ry, ga0, ga1, ga2, ga3)
+    if iso:
+        return gx, gy
+    hx, hy = grad_w_g(dshape, sb, rx, ry, gb0, gb1, gb2, gb3)
+    return 0.5 * (gx + hx), 0.5 * (gy + hy)
+
+
+@nb.njit(cache=True, parallel=True)
+def density_pass(shape, w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
+                 n, rho):
+    """Eq. 1, rho_a = m_a W_aa + sum_b m_b W_ab, for particles a < n (self term included)."""
+    for a in nb.prange(n):
+        s = m[a] * sdet[a] * w0
+        for k in range(counts[a]):
+            b = table[a, k]
+            rx = min_image(x[a] - x[b], period[0])
+            ry = min_image(y[a] - y[b], period[1])
+            s += m[b] * pair_w(shape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+                               g11[a], g00[b], g01[b], g10[b], g11[b])
+        rho[a] = s
+
+
+@nb.njit(cache=True, parallel=True)
+def correction_pass(dshape, project, iso, x, y, m, rho, kind, nx, ny, sdet, g00, g01, g10, g11,
+                    table, counts, period, nf, c, rho0, dvx, dvy):
+    """Eq. 4, the velocity corrector for fluid particles a < nf:
+
+        dv_a = -C sum_b m_b [ (rho_a - rho0)/rho_a^2 + (rho_b - rho0)/rho_b^2 ] grad_a W_ab,
+
+    a pressure-like push from dense to sparse (grad_a W_ab points from a towards b). Fluid-wall
+    terms pass through the wall model's ``project`` with the wall particle's normal.
+    """
+    for a in nb.prange(nf):
+        pa = (rho[a] - rho0) / (rho[a] * rho[a])
+        sx = 0.0
+        sy = 0.0
+        for k in range(counts[a]):
+            b = table[a, k]
+            rx = min_image(x[a] - x[b], period[0])
+            ry = min_image(y[a] - y[b], period[1])
+            gx, gy = pair_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+                               g11[a], g00[b], g01[b], g10[b], g11[b])
+            if kind[b] == WALL:
+                f = m[b] * 2.0 * pa
+                tx, ty = project(f * gx, f * gy, nx[b], ny[b])
+            else:
+                f = m[b] * (pa + (rho[b] - rho0) / (rho[b] * rho[b]))
+                tx, ty = f * gx, f * gy
+            sx += tx
+            sy += ty
+        dvx[a] = -c * sx
+        dvy[a] = -c * sy
+
+
+@nb.njit(cache=True, parallel=True)
+def viscosity_pass(pair, dshape, iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
+                   g00, g01, g10, g11, table, counts, period, nf, nu, eta2, h2, ax, ay):
+    """The viscous acceleration of fluid particles a < nf from the viscosity operator ``pair``.
+
+    Fluid-fluid pairs and fluid-wall pairs of no-slip walls (whose particles carry the wall's
+    velocity); slip walls exchange no tangential momentum, so their particles are skipped.
+    """
+    for a in nb.prange(nf):
+        sx = 0.0
+        sy = 0.0
+        for k in range(counts[a]):
+            b = table[a, k]
+            rho_b = rho[b]
+            if kind[b] == WALL:
+                if noslip[b] == 0:
+                    continue
+                rho_b = rho[a]
+            rx = min_image(x[a] - x[b], period[0])
+            ry = min_image(y[a] - y[b], period[1])
+            gx, gy = pair_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+                               g11[a], g00[b], g01[b], g10[b], g11[b])
+            ua = g00[a] * rx + g01[a] * ry
+            va = g10[a] * rx + g11[a] * ry
+            ub = g00[b] * rx + g01[b] * ry
+            vb = g10[b] * rx + g11[b] * ry
+            tx, ty = pair(rx, ry, vx[a] - vx[b], vy[a] - vy[b], gx, gy, rho[a], rho_b, m[b],
+                          nu, eta2, ua * ua + va * va, ub * ub + vb * vb, h2)
+            sx += tx
+            sy += ty
+        ax[a] = sx
+        ay[a] = sy
+
+
+@nb.njit(cache=True)
+def max_shift(x, y, x0, y0, period, n):
+    """The largest displacement of particles < n from reference positions (minimum image)."""
+    m = 0.0
+    for i in range(n):
+        dx = min_image(x[i] - x0[i], period[0])
+        dy = min_image(y[i] - y0[i], period[1])
+        m = max(m, dx * dx + dy * dy)
+    return np.sqrt(m)

@@ -1,0 +1,35 @@
+"""Viscosity operators: the explicit viscous acceleration of the predictor.
+
+An operator contributes ``pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, nu, eta2, qa2, qb2,
+h2) -> (ax, ay)``: the acceleration of particle a due to b, with r = r_a - r_b, dv = v_a - v_b,
+(gx, gy) the symmetrised grad_a W_ab, qa2 = |G_a r|^2 and qb2 = |G_b r|^2 the squared kernel
+coordinates of the pair in a's and b's frames, and h2 = h^2. The kinematic viscosity ``nu`` is
+the operator's parameter; scenes read it for their analytic references.
+"""
+
+from typing import ClassVar
+
+from pydantic import Field
+
+from ..registry import Params, Plugin
+
+
+class ViscosityParams(Params):
+    # Kinematic viscosity in normalised units (h = 1, U = 1). The paper's Rayleigh flow: 0.15.
+    nu: float = Field(0.0, ge=0, description="kinematic viscosity")
+    # eta^2 in |r|^2 + eta^2 keeps the operator finite for coincident particles (in h^2).
+    eta2: float = Field(0.01, gt=0, description="regulariser of 1/|r|^2, in h^2")
+
+
+class Viscosity(Plugin):
+    family = "viscosity"
+    Params = ViscosityParams
+    pair: ClassVar = None  # numba dispatcher, None for an inviscid operator
+
+    @property
+    def nu(self) -> float:
+        return self.params.nu
+
+    @property
+    def active(self) -> bool:
+        return self.pair is not None and self.params.nu > 0.0
