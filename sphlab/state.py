@@ -15,6 +15,7 @@ from .neighbors import NeighborList
 from .particles import Particles
 from .schemes.passes import max_shift
 from .space import Domain
+from .specialize import engine_passes
 
 
 @dataclass
@@ -45,6 +46,8 @@ class State:
         self.g = tuple(np.zeros(n) for _ in range(4))
         self.sdet = np.zeros(n)
         self.iso = not self.kernel.anisotropic
+        # the engine's compiled loops with this run's kernel, wall model and viscosity bound in
+        self.passes = engine_passes(self.kernel, self.wall_model, self.viscosity)
         self.update_tensor(force=True)
         self.nl = NeighborList(self.kernel.radius, self.skin)
         self.nl.allocate(self.p.x, self.p.y, self.origin, self.period)

@@ -21,7 +21,6 @@ from pydantic import Field
 from ..registry import Params
 from ..space import wrap
 from . import Scheme
-from .passes import correction_pass, density_pass, viscosity_pass
 
 
 class DHParams(Params):
@@ -52,31 +51,31 @@ class DensityHomogenization(Scheme):
         rho0 = self.params.rho0 if self.params.rho0 is not None else rho_lattice
         self.rho0 = rho0 * (1.0 - self.params.background)
         nf, n = st.nf, len(st.p)
-        self._work = {k: np.zeros(n) for k in ("xs", "ys")}
+        self._work = {k: np.zeros(n) for k in ("xs", "ys", "pt")}
         self._work.update({k: np.zeros(nf) for k in ("vx", "vy", "dvx", "dvy", "ax", "ay")})
 
     def density(self, st, x, y) -> None:
         """Summation density of every particle at positions (x, y), into st.p.rho."""
         p, k = st.p, st.kernel
         table, counts = st.neighbors_at(x, y)
-        density_pass(k.shape, k.shape(0.0), st.iso, x, y, p.m, st.sdet, *st.g, table, counts,
-                     st.period, len(p), p.rho)
+        st.passes.density_pass(k.shape(0.0), st.iso, x, y, p.m, st.sdet, *st.g, table, counts,
+                               st.period, len(p), p.rho)
 
     def correct(self, st, x, y, c, out_x, out_y) -> None:
-        p, k = st.p, st.kernel
-        table, counts = st.nl.table, st.nl.counts
-        correction_pass(k.dshape, st.wall_model.project, st.iso, x, y, p.m, p.rho, p.kind,
-                        p.nx, p.ny, st.sdet, *st.g, table, counts, st.period, st.nf, c,
-                        self.rho0, out_x, out_y)
+        """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
+        p, pt = st.p, self._work["pt"]
+        st.passes.homogenisation_pressure(p.rho, self.rho0, pt)
+        st.passes.pressure_pass(st.iso, x, y, p.m, pt, p.kind, p.nx, p.ny, st.sdet, *st.g,
+                                st.nl.table, st.nl.counts, st.period, st.nf, c, out_x, out_y)
 
     def viscous(self, st, out_x, out_y) -> None:
         """Explicit viscous acceleration at x(t), with densities at x(t)."""
         p, k, v = st.p, st.kernel, st.viscosity
         self.density(st, p.x, p.y)
         h = k.params.h
-        viscosity_pass(v.pair, k.dshape, st.iso, p.x, p.y, p.vx, p.vy, p.m, p.rho, p.kind,
-                       p.noslip, st.sdet, *st.g, st.nl.table, st.nl.counts, st.period, st.nf,
-                       v.params.nu, v.params.eta2 * h * h, h * h, out_x, out_y)
+        st.passes.viscosity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m, p.rho, p.kind, p.noslip,
+                                 st.sdet, *st.g, st.nl.table, st.nl.counts, st.period, st.nf,
+                                 v.params.nu, v.params.eta2 * h * h, h * h, out_x, out_y)
 
     def step(self, st, at_rest: bool = False) -> None:
         """One time step; ``at_rest`` (the relaxation) drops explicit terms and stops the walls."""

@@ -8,6 +8,11 @@ kernels, W_ab = (W(r; G_a) + W(r; G_b)) / 2, which makes every gradient term ant
 (a, b) and so conserves linear momentum. For an isotropic kernel the two halves are equal and
 the second evaluation is skipped.
 
+The plugins' compiled functions (``shape``, ``dshape``, ``project``, ``pair``) are globals of
+this module, bound in the block below, so that numba inlines them and caches the result on
+disk. :mod:`sphlab.specialize` makes, per combination of plugins, a copy of this module with
+that block rebinding them; this file itself is the copy for (m4, normal_only, morris).
+
 Wall particles of the scene take part in all sums. In the pair terms a wall particle b takes
 the fluid particle's density (a mirror: rho_b := rho_a), because a wall row's own summation
 density is cut off by the edge of the wall and would pull fluid into the wall.
@@ -18,13 +23,19 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..kernels.tensor import grad_w_g, w_g
-from ..particles import WALL
-from ..space import min_image
+from sphlab.kernels.tensor import grad_w_g, w_g
+from sphlab.particles import WALL
+from sphlab.space import min_image
+
+# --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
+from sphlab.kernels.m4 import m4_dshape as dshape, m4_shape as shape  # noqa: E402
+from sphlab.viscosity.morris import morris_pair as pair  # noqa: E402
+from sphlab.walls.normal_only import project_normal as project  # noqa: E402
+# --- end of plugin bindings
 
 
 @nb.njit(cache=True, inline="always")
-def pair_w(shape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
+def pair_w(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
     wa = w_g(shape, sa, rx, ry, ga0, ga1, ga2, ga3)
     if iso:
         return wa
@@ -32,7 +43,7 @@ def pair_w(shape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
 
 
 @nb.njit(cache=True, inline="always")
-def pair_grad(dshape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
+def pair_grad(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
     gx, gy = grad_w_g(dshape, sa, rx, ry, ga0, ga1, ga2, ga3)
     if iso:
         return gx, gy
@@ -41,7 +52,7 @@ def pair_grad(dshape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb
 
 
 @nb.njit(cache=True, parallel=True)
-def density_pass(shape, w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
+def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
                  n, rho):
     """Eq. 1, rho_a = m_a W_aa + sum_b m_b W_ab, for particles a < n (self term included)."""
     for a in nb.prange(n):
@@ -50,47 +61,55 @@ def density_pass(shape, w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, count
             b = table[a, k]
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
-            s += m[b] * pair_w(shape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+            s += m[b] * pair_w(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
                                g11[a], g00[b], g01[b], g10[b], g11[b])
         rho[a] = s
 
 
 @nb.njit(cache=True, parallel=True)
-def correction_pass(dshape, project, iso, x, y, m, rho, kind, nx, ny, sdet, g00, g01, g10, g11,
-                    table, counts, period, nf, c, rho0, dvx, dvy):
-    """Eq. 4, the velocity corrector for fluid particles a < nf:
+def pressure_pass(iso, x, y, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, table, counts,
+                  period, nf, c, outx, outy):
+    """The symmetric pressure-gradient sum for fluid particles a < nf:
 
-        dv_a = -C sum_b m_b [ (rho_a - rho0)/rho_a^2 + (rho_b - rho0)/rho_b^2 ] grad_a W_ab,
+        out_a = -c sum_b m_b (pt_a + pt_b) grad_a W_ab,    pt = p / rho^2.
 
-    a pressure-like push from dense to sparse (grad_a W_ab points from a towards b). Fluid-wall
-    terms pass through the wall model's ``project`` with the wall particle's normal.
+    With pt = (rho* - rho0) / rho*^2 and c = C it is the paper's velocity corrector (Eq. 4), a
+    push from dense to sparse (grad_a W_ab points from a towards b); with pt = P / rho^2 and
+    c = 1 it is the WCSPH pressure acceleration. Fluid-wall terms take the mirror pt_b = pt_a
+    and pass through the wall model's ``project`` with the wall particle's normal.
     """
     for a in nb.prange(nf):
-        pa = (rho[a] - rho0) / (rho[a] * rho[a])
         sx = 0.0
         sy = 0.0
         for k in range(counts[a]):
             b = table[a, k]
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
-            gx, gy = pair_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
                                g11[a], g00[b], g01[b], g10[b], g11[b])
             if kind[b] == WALL:
-                f = m[b] * 2.0 * pa
+                f = m[b] * 2.0 * pt[a]
                 tx, ty = project(f * gx, f * gy, nx[b], ny[b])
             else:
-                f = m[b] * (pa + (rho[b] - rho0) / (rho[b] * rho[b]))
+                f = m[b] * (pt[a] + pt[b])
                 tx, ty = f * gx, f * gy
             sx += tx
             sy += ty
-        dvx[a] = -c * sx
-        dvy[a] = -c * sy
+        outx[a] = -c * sx
+        outy[a] = -c * sy
+
+
+@nb.njit(cache=True)
+def homogenisation_pressure(rho, rho0, pt):
+    """pt = (rho - rho0) / rho^2, the corrector's pressure term of Eq. 4."""
+    for a in range(rho.size):
+        pt[a] = (rho[a] - rho0) / (rho[a] * rho[a])
 
 
 @nb.njit(cache=True, parallel=True)
-def viscosity_pass(pair, dshape, iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
+def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
                    g00, g01, g10, g11, table, counts, period, nf, nu, eta2, h2, ax, ay):
-    """The viscous acceleration of fluid particles a < nf from the viscosity operator ``pair``.
+    """The viscous acceleration of fluid particles a < nf from the viscosity operator's ``pair``.
 
     Fluid-fluid pairs and fluid-wall pairs of no-slip walls (whose particles carry the wall's
     velocity); slip walls exchange no tangential momentum, so their particles are skipped.
@@ -107,7 +126,7 @@ def viscosity_pass(pair, dshape, iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
                 rho_b = rho[a]
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
-            gx, gy = pair_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
                                g11[a], g00[b], g01[b], g10[b], g11[b])
             ua = g00[a] * rx + g01[a] * ry
             va = g10[a] * rx + g11[a] * ry

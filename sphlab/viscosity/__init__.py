@@ -24,7 +24,7 @@ class ViscosityParams(Params):
 class Viscosity(Plugin):
     family = "viscosity"
     Params = ViscosityParams
-    pair: ClassVar = None  # numba dispatcher, None for an inviscid operator
+    pair: ClassVar = None  # staticmethod(numba dispatcher)
 
     @property
     def nu(self) -> float:
@@ -32,4 +32,4 @@ class Viscosity(Plugin):
 
     @property
     def active(self) -> bool:
-        return self.pair is not None and self.params.nu > 0.0
+        return self.params.nu > 0.0

@@ -1,5 +1,6 @@
 """No viscosity: the inviscid cases (uniform and parabolic channel, annulus)."""
 
+import numba as nb
 from pydantic import Field
 
 from ..registry import Params
@@ -10,8 +11,13 @@ class NoViscosityParams(Params):
     nu: float = Field(0.0, ge=0, le=0, description="always 0: the fluid is inviscid")
 
 
+@nb.njit(cache=True, inline="always")
+def no_pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, nu, eta2, qa2, qb2, h2):
+    return 0.0, 0.0
+
+
 class NoViscosity(Viscosity):
     name = "none"
     description = "inviscid: no viscous term"
     Params = NoViscosityParams
-    pair = None
+    pair = staticmethod(no_pair)
