@@ -1,7 +1,8 @@
 """The stability monitor: a run that blows up or turns noisy ends cleanly with a reason.
 
-Cheap checks (non-finite values, runaway speed) run every step; the ones that need a profile or
-densities (density error, particles through walls, profile noise) run at every sample.
+Cheap checks (non-finite values, runaway speed, the density error of the last corrector
+iteration) run every step; the ones that need a profile (particles through walls, profile noise)
+run at every sample.
 """
 
 from __future__ import annotations
@@ -37,10 +38,11 @@ class Unstable(Exception):
 
 
 class StabilityMonitor:
-    def __init__(self, params: MonitorParams, speed_ref: float):
+    def __init__(self, params: MonitorParams, speed_ref: float, rho0: float):
         self.params = params
         self.vmax = params.max_speed * speed_ref
         self.U = speed_ref
+        self.rho0 = rho0
 
     def every_step(self, st) -> None:
         vx, vy = st.p.vx[: st.nf], st.p.vy[: st.nf]
@@ -50,12 +52,13 @@ class StabilityMonitor:
         if v2 > self.vmax * self.vmax:
             raise Unstable(f"speed {np.sqrt(v2):.3g} exceeds {self.vmax:.3g} at step {st.step} "
                            f"(t = {st.t:g})")
+        err = float(np.mean(np.abs(st.p.rho[: st.nf] - self.rho0))) / self.rho0
+        if not err <= self.params.max_density_error:
+            raise Unstable(f"mean density error {err:.3g} exceeds "
+                           f"{self.params.max_density_error:g} at step {st.step} (t = {st.t:g})")
 
     def at_sample(self, st, row: dict) -> None:
         p = self.params
-        if row["density_error"] > p.max_density_error:
-            raise Unstable(f"mean density error {row['density_error']:.3g} exceeds "
-                           f"{p.max_density_error:g} at t = {st.t:g}")
         if row["escaped"] > p.max_escaped:
             raise Unstable(f"{row['escaped']} fluid particles crossed a wall by t = {st.t:g}")
         if row["noise"] > p.max_noise:

@@ -90,13 +90,13 @@ def simulate(cfg, progress=None) -> RunResult:
     if cfg.run.snapshots:
         snap_steps = {int(round(k * n_steps / cfg.run.snapshots)) for k in range(1, cfg.run.snapshots + 1)}
     U = scene.reference_speed()
-    monitor = StabilityMonitor(cfg.run.monitor, U)
     res = RunResult(metrics={"status": "ok", "status_reason": "", "n_particles": int(nf),
                              "n_wall_particles": int(len(p) - nf), "sphlab_version": __version__})
     t0 = time.perf_counter()
     compile_s = 0.0
     try:
         scheme.prepare(st)
+        monitor = StabilityMonitor(cfg.run.monitor, U, scheme.rho0)
         relax = getattr(scheme.params, "relax_steps", 0)
         compile_s += _timed_first_steps(lambda: scheme.relax(st, 1), min(relax, 2))
         scheme.relax(st, max(relax - 2, 0))
