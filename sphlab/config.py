@@ -74,8 +74,8 @@ def config_model() -> type[BaseModel]:
         model = _section_model(family, regs[family])
         if model is None:
             continue
-        default = SECTION_DEFAULTS.get(family)
-        fields[family] = (model, ... if default is None else None)
+        # A section may be left out only when its default plugin is installed (see with_defaults).
+        fields[family] = (model, None if _default_plugin(family) else ...)
     fields["run"] = (RunParams, RunParams())
     fields["seed"] = (int, Field(0, ge=0))
     return create_model("RunConfig", __config__=ConfigDict(extra="forbid", frozen=True), **fields)
@@ -89,11 +89,13 @@ def load_yaml(path: str | Path) -> tuple[dict, dict]:
     """Parse a YAML file into (data, line map). Syntax errors become UserErrors with the place."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise UserError(f"{path}: no such file") from None
     except OSError as exc:
         raise UserError(f"{path}: cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:  # a binary file, or not UTF-8: not a traceback
+        raise UserError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
     try:
         node = yaml.compose(text)
         data = yaml.safe_load(text)
@@ -101,21 +103,37 @@ def load_yaml(path: str | Path) -> tuple[dict, dict]:
         mark = exc.problem_mark
         where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
         raise UserError(f"{path}{where}: YAML syntax error: {exc.problem}") from None
+    except yaml.reader.ReaderError as exc:  # a control character: not a MarkedYAMLError
+        line = text.count("\n", 0, exc.position) + 1
+        column = exc.position - (text.rfind("\n", 0, exc.position) + 1) + 1
+        char = exc.character if isinstance(exc.character, str) else chr(exc.character)
+        raise UserError(f"{path}:{line}:{column}: YAML error: character U+{ord(char):04X} "
+                        f"is not allowed in YAML") from None
+    except yaml.YAMLError as exc:  # any other: one line, never a traceback
+        raise UserError(f"{path}: YAML error: {' '.join(str(exc).split())}") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
         raise UserError(f"{path}: expected a mapping of sections at the top, found {type(data).__name__}")
-    return data, _line_map(node)
+    duplicates: list[str] = []
+    lines = _line_map(node, duplicates=duplicates)
+    if duplicates:  # YAML keeps the last silently, which would hide a whole section
+        raise UserError([f"{path}:{d}" for d in duplicates])
+    return data, lines
 
 
-def _line_map(node, prefix: tuple = ()) -> dict[tuple, int]:
-    """Key path -> 1-based YAML line, for error messages."""
+def _line_map(node, prefix: tuple = (), duplicates: list | None = None) -> dict[tuple, int]:
+    """Key path -> 1-based YAML line, for error messages; repeated keys go to ``duplicates``."""
     lines: dict[tuple, int] = {}
     if isinstance(node, yaml.MappingNode):
         for key, value in node.value:
             path = prefix + (key.value,)
-            lines[path] = key.start_mark.line + 1
-            lines.update(_line_map(value, path))
+            line = key.start_mark.line + 1
+            if path in lines and duplicates is not None:
+                duplicates.append(f"{line}: {'.'.join(map(str, path))}: duplicate key "
+                                  f"(first at line {lines[path]})")
+            lines[path] = line
+            lines.update(_line_map(value, path, duplicates))
     return lines
 
 
@@ -131,13 +149,60 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     return key.strip().split("."), value
 
 
+def _default_plugin(family: str) -> str | None:
+    """The plugin an omitted section takes, if it is installed."""
+    default = SECTION_DEFAULTS.get(family)
+    return default if default is not None and default in registries()[family].entries else None
+
+
+def _plugin_section(data: dict, family: str) -> dict:
+    """``data[family]`` as a mapping: a bare name is ``{name: ...}``, an omitted section is its
+    default plugin, so that ``--set kernel.h=1.2`` keeps the plugin the file (or default) chose."""
+    section = data.get(family)
+    if isinstance(section, str):
+        section = {"name": section}
+    elif section is None:
+        default = _default_plugin(family)
+        section = {"name": default} if default else {}
+    elif not isinstance(section, dict):
+        section = {}
+    data[family] = section
+    return section
+
+
+def _choose_plugin(data: dict, family: str, name: Any) -> None:
+    """Switch a section to plugin ``name``, dropping the params the new plugin does not take."""
+    section = _plugin_section(data, family)
+    if section.get("name") == name:
+        return
+    entries = registries()[family].entries
+    known = isinstance(name, str) and name in entries
+    accepted = entries[name].cls.Params.model_fields if known else {}
+    data[family] = {"name": name, **{k: v for k, v in section.items() if k in accepted}}
+
+
 def apply_overrides(data: dict, overrides: list[str]) -> dict:
-    """Set dotted keys in a copy of ``data``. Changing a plugin's name keeps no stale params."""
+    """Set dotted keys in a copy of ``data``. Changing a plugin's name keeps no stale params.
+
+    Plugin choices (``kernel.name=x`` or ``kernel=x``) apply first, whatever their order on the
+    command line, so that ``--set kernel.f=0.6 --set kernel.name=elliptic`` keeps the f.
+    """
     data = copy.deepcopy(data)
-    for text in overrides:
-        keys, value = parse_override(text)
+    parsed = [parse_override(text) for text in overrides]
+
+    def choice(keys, value):
+        bare = len(keys) == 1 and isinstance(value, str)
+        return keys[0] in FAMILIES and (keys[1:] == ["name"] or bare)
+
+    for keys, value in [p for p in parsed if choice(*p)] + [p for p in parsed if not choice(*p)]:
+        if choice(keys, value):
+            _choose_plugin(data, keys[0], value)
+            continue
         node = data
-        for k in keys[:-1]:
+        for depth, k in enumerate(keys[:-1]):
+            if depth == 0 and k in FAMILIES:
+                node = _plugin_section(data, k)
+                continue
             if not isinstance(node.get(k), dict):
                 node[k] = {}
             node = node[k]
@@ -146,9 +211,10 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
 
 
 def with_defaults(data: dict) -> dict:
-    """Fill omitted plugin sections with their default plugin."""
+    """Fill omitted plugin sections with their default plugin (when it is installed)."""
     data = dict(data)
-    for family, default in SECTION_DEFAULTS.items():
+    for family in SECTION_DEFAULTS:
+        default = _default_plugin(family)
         if default is not None and data.get(family) is None:
             data[family] = {"name": default}
     return data
@@ -159,20 +225,38 @@ def with_defaults(data: dict) -> dict:
 
 
 def _nearest(word: str, allowed: list[str]) -> list[str]:
+    if not allowed:  # difflib refuses n = 0
+        return []
     return difflib.get_close_matches(word, allowed, n=len(allowed), cutoff=0.0) or allowed
 
 
 def _fields_at(loc: tuple) -> list[str] | None:
-    """Field names of the model that sits at ``loc`` (a path without the unknown key)."""
-    model = config_model()
+    """Field names of the model that sits at ``loc`` (a path without the unknown key).
+
+    Walks the schema: a plugin section is found through the tag pydantic puts in the location
+    (``kernel.m4.h``) or, for a family with a single plugin (no union, no tag), directly;
+    nested models (``run.monitor``) are followed field by field.
+    """
     regs = registries()
-    if not loc:
-        return list(model.model_fields)
-    if loc[0] == "run" and len(loc) == 1:
-        return list(RunParams.model_fields)
-    if loc[0] in regs and len(loc) == 2 and loc[1] in regs[loc[0]].entries:
-        return ["name", *regs[loc[0]].get(loc[1]).Params.model_fields]
-    return None
+    model: type[BaseModel] = config_model()
+    rest = loc
+    prefix: list[str] = []
+    if loc and loc[0] in regs and loc[0] in model.model_fields:
+        entries = regs[loc[0]].entries
+        if len(loc) >= 2 and loc[1] in entries:
+            model, rest = entries[loc[1]].cls.Params, loc[2:]
+        elif len(entries) == 1:
+            model, rest = next(iter(entries.values())).cls.Params, loc[1:]
+        else:
+            return None
+        prefix = ["name"] if not rest else []
+    for key in rest:
+        f = model.model_fields.get(key)
+        sub = f.annotation if f is not None else None
+        if not (isinstance(sub, type) and issubclass(sub, BaseModel)):
+            return None
+        model = sub
+    return prefix + list(model.model_fields)
 
 
 def _format_error(err: dict, data: dict, source: str, lines: dict) -> str:
@@ -180,9 +264,10 @@ def _format_error(err: dict, data: dict, source: str, lines: dict) -> str:
     loc = tuple(err["loc"])
     # Discriminated unions put the plugin name into the location: drop it for the user.
     if len(loc) >= 2 and loc[0] in regs and loc[1] in regs[loc[0]].entries:
-        path, model_loc = (loc[0],) + loc[2:], loc[:2]
+        path = (loc[0],) + loc[2:]
     else:
-        path, model_loc = loc, loc[:-1]
+        path = loc
+    model_loc = loc[:-1]  # the model that holds the last key (_fields_at reads the tag)
     key = ".".join(str(p) for p in path) or "(top level)"
     line = lines.get(tuple(str(p) for p in path))
     where = f"{source}:{line}" if line else source
@@ -190,6 +275,8 @@ def _format_error(err: dict, data: dict, source: str, lines: dict) -> str:
     if kind == "union_tag_invalid" or kind == "literal_error" and path[-1] == "name":
         family = path[0]
         given = err.get("ctx", {}).get("tag", err.get("input"))
+        line = lines.get((family, "name"), lines.get((family,)))
+        where = f"{source}:{line}" if line else source
         near = regs[family].nearest(str(given))
         return f"{where}: {family}.name: unknown {family} {given!r}; registered: {', '.join(near)}"
     if kind == "union_tag_not_found":
@@ -221,6 +308,10 @@ def validate(data: dict, source: str = "<config>", lines: dict | None = None):
 
 def load_config(path: str | Path, overrides: list[str] = ()):
     data, lines = load_yaml(path)
+    # A value set by --set is not on the file's line: its errors name no line.
+    for text in overrides:
+        keys = tuple(parse_override(text)[0])
+        lines = {p: n for p, n in lines.items() if p[:len(keys)] != keys}
     return validate(apply_overrides(data, list(overrides)), str(path), lines)
 
 

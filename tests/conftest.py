@@ -16,9 +16,15 @@ from sphlab.kernels.m4 import M4Kernel
 from sphlab.registry import Params, Plugin, Registry
 
 
+class _WallGeometry(Params):
+    rows: int = Field(3, ge=1)
+    spacing: float = Field(1.0, gt=0)
+
+
 class _ChannelParams(Params):
     width: float = Field(37.68, gt=0, description="channel height")
     nx: int = Field(20, ge=2)
+    walls: _WallGeometry = _WallGeometry()  # a nested model, as scenes may have
 
 
 class FakeChannel(Plugin):

@@ -161,8 +161,8 @@ def test_circular_gradient_against_finite_differences(h, r):
         assert rv @ grad < 0
 
 
-@pytest.mark.parametrize("theta,a,b", [(0.4, 1.4, 0.7), (-1.0, 1.0 / math.sqrt(0.4), math.sqrt(0.4)),
-                                       (2.2, 1.8, 0.6)])
+@pytest.mark.parametrize("theta,a,b", [(0.4, 1.4, 0.7), (2.2, 1.8, 0.6),
+                                       (-1.0, 1.0 / math.sqrt(0.4), math.sqrt(0.4))])
 @pytest.mark.parametrize("r", POINTS)
 def test_elliptic_gradient_against_finite_differences(theta, a, b, r):
     g = kernel_tensor(theta, a, b)

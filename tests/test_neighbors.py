@@ -50,6 +50,12 @@ def brute_elliptic(x, y, period, g, qmax) -> set[tuple[int, int]]:
     return as_pairs((ui * ui + vi * vi < q2) | (uj * uj + vj * vj < q2))
 
 
+def assert_exact(nl, ref):
+    """The list holds exactly the reference pairs, each once (sets alone would hide repeats)."""
+    assert nl.pairs() == ref
+    assert int(nl.counts.sum()) == len(ref)
+
+
 def period_of(periodic, size=SIZE):
     return np.array([size[k] if periodic[k] else 0.0 for k in range(2)])
 
@@ -70,7 +76,7 @@ def test_random_matches_brute_force(periodic, n, seed):
     period = period_of(periodic)
     ref = brute_pairs(x, y, period, RADIUS)
     nl = build(x, y, LO, period, RADIUS)
-    assert nl.pairs() == ref
+    assert_exact(nl, ref)
     if n > 100:
         assert len(ref) > 10 * n  # the case is not vacuous
     # Every row is duplicate-free and never holds the particle itself.
@@ -88,7 +94,7 @@ def test_periodic_pairs_exist_across_edges(periodic):
     open_pairs = brute_pairs(x, y, (0.0, 0.0), RADIUS)
     nl = build(x, y, LO, period, RADIUS)
     assert nl.pairs() - open_pairs  # wrap-around pairs were found ...
-    assert nl.pairs() == brute_pairs(x, y, period, RADIUS)  # ... and exactly the right ones
+    assert_exact(nl, brute_pairs(x, y, period, RADIUS))  # ... and exactly the right ones
 
 
 @pytest.mark.parametrize("periodic", PERIODICITY[1:], ids=PERIODIC_IDS[1:])
@@ -123,23 +129,21 @@ def test_particles_on_and_near_periodic_edges(periodic):
     period = period_of(periodic)
     nl = build(x, y, LO, period, RADIUS)
     ref = brute_pairs(x, y, period, RADIUS)
-    assert nl.pairs() == ref
+    assert_exact(nl, ref)
     # Pairs through the edge: a point at lo and its twin just below hi, same other coordinate.
     k = 0 if periodic[0] else 1
     twin = np.array([[lo[0] + 0.5 * SIZE[0], lo[1] + 0.5 * SIZE[1]]] * 2)
     twin[0, k], twin[1, k] = lo[k], np.nextafter(hi[k], lo[k])
     x2, y2 = np.concatenate([x, twin[:, 0]]), np.concatenate([y, twin[:, 1]])
-    pairs = build(x2, y2, LO, period, RADIUS).pairs()
-    assert pairs == brute_pairs(x2, y2, period, RADIUS)
-    assert (x2.size - 2, x2.size - 1) in pairs
+    nl2 = build(x2, y2, LO, period, RADIUS)
+    assert_exact(nl2, brute_pairs(x2, y2, period, RADIUS))
+    assert (x2.size - 2, x2.size - 1) in nl2.pairs()
     # The corner points (both coordinates on an edge) are all mutual neighbours.
     if periodic[0] and periodic[1]:
         m = len(edge_values[0]) * len(edge_values[1])
         corner = range(x.size - m, x.size)
-        for a in corner:
-            for b in corner:
-                if a != b:
-                    assert (a, b) in nl.pairs()
+        pairs = nl.pairs()
+        assert all((a, b) in pairs for a in corner for b in corner if a != b)
 
 
 @pytest.mark.parametrize("ncells", [1, 2, 3, 4, 5])
@@ -161,7 +165,7 @@ def test_narrow_periodic_axis(ncells, axis):
     _, _, ncell, _ = cell_list(x, y, np.array(LO), period, RADIUS)
     assert ncell[axis] == ncells
     nl = build(x, y, LO, period, RADIUS)
-    assert nl.pairs() == brute_pairs(x, y, period, RADIUS)
+    assert_exact(nl, brute_pairs(x, y, period, RADIUS))
 
 
 @pytest.mark.parametrize("ncells", [2, 3, 4])
@@ -173,7 +177,7 @@ def test_period_exactly_a_multiple_of_the_radius(ncells):
     gx, gy = np.meshgrid(LO[0] + k * (r / 2), LO[1] + k * (r / 2), indexing="ij")
     x, y = gx.ravel(), gy.ravel()
     nl = build(x, y, LO, period, r)
-    assert nl.pairs() == brute_pairs(x, y, period, r)
+    assert_exact(nl, brute_pairs(x, y, period, r))
 
 
 @pytest.mark.parametrize("periodic", PERIODICITY, ids=PERIODIC_IDS)
@@ -192,7 +196,7 @@ def test_clustered_particles_empty_cells(periodic):
     order, start, ncell, cell = cell_list(x, y, lo, period, RADIUS)
     assert (np.diff(start) == 0).sum() > 0.5 * ncell[0] * ncell[1]
     nl = build(x, y, LO, period, RADIUS)
-    assert nl.pairs() == brute_pairs(x, y, period, RADIUS)
+    assert_exact(nl, brute_pairs(x, y, period, RADIUS))
 
 
 def test_far_outlier_on_an_open_axis():
@@ -206,7 +210,7 @@ def test_far_outlier_on_an_open_axis():
             xx[:2] = LO[0] + np.array([0.1, 0.6])  # the periodic axis stays in the box
         nl = build(xx, y, LO, np.array(period), RADIUS)
         ref = brute_pairs(xx, y, np.array(period), RADIUS)
-        assert nl.pairs() == ref
+        assert_exact(nl, ref)
         assert (0, 1) in ref
 
 
@@ -214,7 +218,7 @@ def test_far_outlier_on_an_open_axis():
 def test_degenerate_sizes(n):
     x, y = random_particles(n, 8)
     nl = build(x, y, LO, period_of((True, False)), RADIUS)
-    assert nl.pairs() == set()
+    assert_exact(nl, set())
     assert nl.counts.size == n
 
 
@@ -223,7 +227,7 @@ def test_coincident_particles_open_domain():
     x = np.full(5, 0.25)
     y = np.full(5, -1.0)
     nl = build(x, y, LO, (0.0, 0.0), RADIUS)
-    assert nl.pairs() == {(i, j) for i in range(5) for j in range(5) if i != j}
+    assert_exact(nl, {(i, j) for i in range(5) for j in range(5) if i != j})
 
 
 def test_cell_list_is_a_counting_sort():
@@ -263,7 +267,7 @@ def test_elliptic_matches_union_of_ellipses(periodic, a, b):
     period = period_of(periodic, size)
     nl = build_elliptic(x, y, LO, period, *g, qmax, qmax * max(a, b))
     ref = brute_elliptic(x, y, period, g, qmax)
-    assert nl.pairs() == ref
+    assert_exact(nl, ref)
     assert ref == {(j, i) for i, j in ref}
     if a != b:
         # Not vacuous: fewer pairs than the circle of the major semi-axis, and some pairs are
@@ -272,7 +276,8 @@ def test_elliptic_matches_union_of_ellipses(periodic, a, b):
         assert len(ref) < 0.8 * len(circle)
         g00, g01, g10, g11 = g
         rx, ry = displacements(x, y, period)
-        qi2 = (g00[:, None] * rx + g01[:, None] * ry) ** 2 + (g10[:, None] * rx + g11[:, None] * ry) ** 2
+        qi2 = ((g00[:, None] * rx + g01[:, None] * ry) ** 2
+               + (g10[:, None] * rx + g11[:, None] * ry) ** 2)
         only_i = as_pairs((qi2 < qmax ** 2) & (qi2.T >= qmax ** 2))
         assert only_i and only_i <= ref
 
@@ -290,7 +295,7 @@ def test_elliptic_mixed_axis_scales():
     g = tuple(np.concatenate([p, q]) for p, q in zip(g1, g2))
     period = period_of((True, True), size)
     nl = build_elliptic(x, y, LO, period, *g, qmax, qmax * 1.6)
-    assert nl.pairs() == brute_elliptic(x, y, period, g, qmax)
+    assert_exact(nl, brute_elliptic(x, y, period, g, qmax))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -304,7 +309,7 @@ def test_overflow_grows_the_table(periodic):
     xs, ys = random_particles(300, 16)
     nl = NeighborList(RADIUS, capacity=1, slack=1.0)
     nl.allocate(xs, ys, LO, period)
-    assert nl.pairs() == brute_pairs(xs, ys, period, RADIUS)
+    assert_exact(nl, brute_pairs(xs, ys, period, RADIUS))
     cap0 = nl.table.shape[1]
     # Cluster: every particle in a disc of radius 0.3, all mutual neighbours.
     rng = np.random.default_rng(17)
@@ -314,7 +319,7 @@ def test_overflow_grows_the_table(periodic):
     assert nl.update(xc, yc, LO, period)
     assert nl.overflowed >= 1
     assert nl.table.shape[1] >= 299 > cap0
-    assert nl.pairs() == brute_pairs(xc, yc, period, RADIUS)
+    assert_exact(nl, brute_pairs(xc, yc, period, RADIUS))
     assert np.all(nl.counts == 299)
 
 
@@ -322,7 +327,7 @@ def test_allocate_with_tiny_capacity_is_exact():
     x, y = random_particles(400, 18)
     period = period_of((True, True))
     nl = NeighborList(RADIUS, capacity=1).allocate(x, y, LO, period)
-    assert nl.pairs() == brute_pairs(x, y, period, RADIUS)
+    assert_exact(nl, brute_pairs(x, y, period, RADIUS))
     assert nl.table.shape[1] >= nl.counts.max()
 
 
@@ -333,7 +338,7 @@ def test_particle_count_change_rebuilds():
     x2, y2 = random_particles(260, 20)
     assert nl.needs_update(x2, y2, period)
     assert nl.update(x2, y2, LO, period)
-    assert nl.pairs() == brute_pairs(x2, y2, period, RADIUS + 0.5)
+    assert_exact(nl, brute_pairs(x2, y2, period, RADIUS + 0.5))
 
 
 def test_skin_needs_update():
@@ -341,7 +346,7 @@ def test_skin_needs_update():
     period = period_of((True, True))
     x, y = random_particles(300, 21)
     nl = NeighborList(RADIUS, skin=skin).allocate(x, y, LO, period)
-    assert nl.pairs() == brute_pairs(x, y, period, RADIUS + skin)  # built with radius + skin
+    assert_exact(nl, brute_pairs(x, y, period, RADIUS + skin))  # built with radius + skin
     builds = nl.n_builds
     assert not nl.needs_update(x, y, period)
 
