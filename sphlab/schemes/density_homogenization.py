@@ -77,6 +77,20 @@ class DensityHomogenization(Scheme):
                                  st.sdet, *st.g, st.nl.table, st.nl.counts, st.period, st.nf,
                                  v.params.nu, v.params.eta2 * h * h, h * h, out_x, out_y)
 
+    def iterate(self, st, n_iter, vx, vy, xs, ys) -> None:
+        """N corrector iterations in compiled code, returning to Python only to rebuild the list."""
+        p, k, w, nl = st.p, st.kernel, self._work, st.nl
+        w0 = k.shape(0.0)
+        done = 0
+        while done < n_iter:
+            done += st.passes.corrector_iterations(
+                w0, st.iso, n_iter - done, self.params.dt, self.params.correction, self.rho0,
+                p.x, p.y, vx, vy, xs, ys, p.m, p.rho, w["pt"], p.kind, p.nx, p.ny, st.sdet,
+                *st.g, nl.table, nl.counts, st.period, nl.ref_x, nl.ref_y, 0.5 * nl.skin,
+                st.nf, w["dvx"], w["dvy"])
+            if done < n_iter:
+                st.neighbors_at(xs, ys)
+
     def step(self, st, at_rest: bool = False) -> None:
         """One time step; ``at_rest`` (the relaxation) drops explicit terms and stops the walls."""
         prm, p, nf, w = self.params, st.p, st.nf, self._work
@@ -104,13 +118,7 @@ class DensityHomogenization(Scheme):
         # Wall particles go straight to their place at t + dt; fluid moves tentatively.
         xs[nf:] = p.x[nf:] + dt * p.vx[nf:]
         ys[nf:] = p.y[nf:] + dt * p.vy[nf:]
-        for _ in range(prm.iterations):
-            xs[:nf] = p.x[:nf] + dt * vx
-            ys[:nf] = p.y[:nf] + dt * vy
-            self.density(st, xs, ys)
-            self.correct(st, xs, ys, prm.correction, w["dvx"], w["dvy"])
-            vx += w["dvx"]
-            vy += w["dvy"]
+        self.iterate(st, prm.iterations, vx, vy, xs, ys)
 
         p.x[:nf] += dt * vx
         p.y[:nf] += dt * vy

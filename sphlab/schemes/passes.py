@@ -149,3 +149,33 @@ def max_shift(x, y, x0, y0, period, n):
         dy = min_image(y[i] - y0[i], period[1])
         m = max(m, dx * dx + dy * dy)
     return np.sqrt(m)
+
+
+@nb.njit(cache=True)
+def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, rho, pt, kind,
+                         nx, ny, sdet, g00, g01, g10, g11, table, counts, period, ref_x, ref_y,
+                         half_skin, nf, dvx, dvy):
+    """Up to ``n_iter`` corrector iterations of the density homogenisation, in compiled code:
+
+        x* = x + v dt (fluid; walls are already at xs), rho* (Eq. 1), pt = (rho* - rho0)/rho*^2,
+        dv = -C sum_b m_b (pt_a + pt_b) grad_a W_ab (Eq. 4), v += dv (Eq. 5).
+
+    Returns the number of iterations done: fewer than ``n_iter`` when a tentative position has
+    moved more than half the skin from where the neighbour table was built (the caller rebuilds
+    the table at xs and calls again for the rest).
+    """
+    n = x.size
+    for it in range(n_iter):
+        for a in range(nf):
+            xs[a] = x[a] + dt * vx[a]
+            ys[a] = y[a] + dt * vy[a]
+        if max_shift(xs, ys, ref_x, ref_y, period, n) > half_skin:
+            return it
+        density_pass(w0, iso, xs, ys, m, sdet, g00, g01, g10, g11, table, counts, period, n, rho)
+        homogenisation_pressure(rho, rho0, pt)
+        pressure_pass(iso, xs, ys, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, table, counts,
+                      period, nf, c, dvx, dvy)
+        for a in range(nf):
+            vx[a] += dvx[a]
+            vy[a] += dvy[a]
+    return n_iter
