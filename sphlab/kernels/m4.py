@@ -14,24 +14,20 @@ import numba as nb
 from .base import Kernel
 
 
+# Branch-free forms (the q < 1 polynomial is the difference of two truncated cubes): the
+# pair loops vectorise and run ~2x faster than with an if-chain.
 @nb.njit(cache=True, inline="always")
 def m4_shape(q):
-    if q < 1.0:
-        return 1.0 - 1.5 * q * q + 0.75 * q * q * q
-    if q < 2.0:
-        t = 2.0 - q
-        return 0.25 * t * t * t
-    return 0.0
+    a = max(2.0 - q, 0.0)
+    b = max(1.0 - q, 0.0)
+    return 0.25 * a * a * a - b * b * b
 
 
 @nb.njit(cache=True, inline="always")
 def m4_dshape(q):
-    if q < 1.0:
-        return -3.0 * q + 2.25 * q * q
-    if q < 2.0:
-        t = 2.0 - q
-        return -0.75 * t * t
-    return 0.0
+    a = max(2.0 - q, 0.0)
+    b = max(1.0 - q, 0.0)
+    return -0.75 * a * a + 3.0 * b * b
 
 
 class M4Kernel(Kernel):

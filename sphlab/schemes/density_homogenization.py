@@ -38,7 +38,7 @@ class DHParams(Params):
     # Steps of homogenisation at rest before t = 0, from the jittered lattice.
     relax_steps: int = Field(100, ge=0, description="relaxation steps before t = 0")
     # Neighbour-list skin, in h: lists are reused until a particle moves skin / 2.
-    skin: float = Field(0.3, ge=0, description="neighbour-list skin (h)")
+    skin: float = Field(0.1, ge=0, description="neighbour-list skin (h)")
 
 
 class DensityHomogenization(Scheme):

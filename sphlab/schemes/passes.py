@@ -27,6 +27,10 @@ from sphlab.kernels.tensor import grad_w_g, w_g
 from sphlab.particles import WALL
 from sphlab.space import min_image
 
+# Reassociation and fused multiply-add in the pair sums (not "fast" NaN/inf handling, which the
+# stability monitor relies on): a fixed build still gives the same bits on every run.
+FAST = {"reassoc", "contract", "nsz", "arcp"}
+
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
 from sphlab.kernels.m4 import m4_dshape as dshape, m4_shape as shape  # noqa: E402
 from sphlab.viscosity.morris import morris_pair as pair  # noqa: E402
@@ -34,7 +38,7 @@ from sphlab.walls.normal_only import project_normal as project  # noqa: E402
 # --- end of plugin bindings
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", fastmath=FAST)
 def pair_w(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
     wa = w_g(shape, sa, rx, ry, ga0, ga1, ga2, ga3)
     if iso:
@@ -42,7 +46,7 @@ def pair_w(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
     return 0.5 * (wa + w_g(shape, sb, rx, ry, gb0, gb1, gb2, gb3))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", fastmath=FAST)
 def pair_grad(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
     gx, gy = grad_w_g(dshape, sa, rx, ry, ga0, ga1, ga2, ga3)
     if iso:
@@ -51,7 +55,7 @@ def pair_grad(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
     return 0.5 * (gx + hx), 0.5 * (gy + hy)
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, fastmath=FAST)
 def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
                  n, rho):
     """Eq. 1, rho_a = m_a W_aa + sum_b m_b W_ab, for particles a < n (self term included)."""
@@ -66,7 +70,7 @@ def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, peri
         rho[a] = s
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, fastmath=FAST)
 def pressure_pass(iso, x, y, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, table, counts,
                   period, nf, c, outx, outy):
     """The symmetric pressure-gradient sum for fluid particles a < nf:
@@ -106,7 +110,7 @@ def homogenisation_pressure(rho, rho0, pt):
         pt[a] = (rho[a] - rho0) / (rho[a] * rho[a])
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, fastmath=FAST)
 def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
                    g00, g01, g10, g11, table, counts, period, nf, nu, eta2, h2, ax, ay):
     """The viscous acceleration of fluid particles a < nf from the viscosity operator's ``pair``.

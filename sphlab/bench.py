@@ -1,0 +1,591 @@
+"""`sphlab bench`: sphlab's speed, every figure also as a ratio to a tuned C reference.
+
+The cases of issue 6, medians of repeats, one thread unless a case says otherwise:
+
+* summation density (Eq. 1, M4 kernel, self term included) on a 2-D square lattice of spacing
+  1, jittered by +-0.05, m = 1, open domain, at N = 1e4, 1e5, 1e6 and h/dx = 1.0, 1.3: with a
+  fresh neighbour search (``NeighborList.update`` + ``density_pass``) and with the list
+  reused (density only). The C reference (benchmarks/density_ref.c, compiled here at run time
+  when a compiler is present) runs on the very same arrays, and its densities are checked
+  against sphlab's (``c_ref_max_rel_diff``);
+* one density-homogenisation step of the Rayleigh scene (configs/rayleigh.yaml), per
+  particle-iteration (fluid particles x corrector iterations), at the config's size (760
+  fluid particles), ~2000 and ~1e4, 1e5, 1e6 fluid particles (length and height scaled
+  together), circular and elliptic (f = 0.6) kernels; and one corrector iteration alone
+  (density pass + correction pass), as C density passes per particle;
+* compile time (a fresh numba cache, in a subprocess) and warm start (cache populated): the
+  time from launching the process to the end of the first time step of ``simulate``, and
+  the wall time of a one-step ``sphlab run``;
+* peak memory (the peak resident set of a subprocess, VmHWM) at 1e6 fluid particles, and per
+  particle from the difference to the paper size.
+
+pairs/s counts ordered pairs (a, b) with |r_ab| < 2h, the self pair included: about 11 per
+particle at h/dx = 1.0 and 21 at 1.3, the convention of issue 6's reference table.
+``ratio_to_c`` is sphlab's throughput over the C reference's (1 = as fast as C; the C
+reference always runs on one thread). Each case also records the 1-minute load average:
+other processes on the machine make every figure slower, so read them with it.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import math
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from .errors import UserError
+
+REPO = Path(__file__).resolve().parents[1]
+C_SOURCE = REPO / "benchmarks" / "density_ref.c"
+RAYLEIGH = REPO / "configs" / "rayleigh.yaml"
+C_FLAGS = ["-O3", "-march=native", "-fno-math-errno", "-fopenmp-simd"]
+JITTER = 0.05  # the workload's lattice jitter, in units of the spacing
+SEARCH = "neighbour search + density"
+DENSITY = "density only"
+STEP = "Rayleigh step"
+CORRECTOR = "corrector iteration"
+COLD, WARM = "cold start to first step", "warm start to first step"
+MEMORY = "peak memory, Rayleigh step"
+ELLIPTIC = ["kernel.name=elliptic", "kernel.f=0.6"]  # the paper's Rayleigh kernel
+
+
+def _repeats(n: int, quick: bool) -> int:
+    """Enough repeats for a stable median, few enough that 1e6 particles stay affordable."""
+    if n >= 500_000:
+        return 3
+    if n >= 50_000:
+        return 7
+    return 11 if quick else 21
+
+
+def _timed(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
+
+
+def _load() -> float:
+    return round(os.getloadavg()[0], 2)
+
+
+def lattice(n: int, seed: int = 0):
+    """The workload: a square lattice of about n points, spacing 1, jitter +-0.05, m = 1."""
+    side = max(int(round(math.sqrt(n))), 2)
+    i, j = np.meshgrid(np.arange(side, dtype=float), np.arange(side, dtype=float), indexing="ij")
+    rng = np.random.default_rng(seed)
+    x = i.ravel() + rng.uniform(-JITTER, JITTER, side * side)
+    y = j.ravel() + rng.uniform(-JITTER, JITTER, side * side)
+    return x, y, np.ones(side * side)
+
+
+# ---------------------------------------------------------------------------------------------
+# The C reference
+
+
+class CReference:
+    """benchmarks/density_ref.c, compiled into a temporary directory and called with ctypes."""
+
+    def __init__(self, lib, tmp, command: list[str]):
+        self._lib, self._tmp, self.command = lib, tmp, command  # tmp lives as long as lib
+
+    @classmethod
+    def build(cls) -> tuple["CReference | None", str]:
+        """(the reference, '') or (None, why it is missing)."""
+        if not C_SOURCE.exists():
+            return None, f"{C_SOURCE} not found (sphlab installed without its source tree)"
+        cc = os.environ.get("CC") or next(filter(None, map(shutil.which, ("cc", "gcc", "clang"))),
+                                          None)
+        if not cc:
+            return None, "no C compiler (cc, gcc or clang) on PATH"
+        tmp = tempfile.TemporaryDirectory(prefix="sphlab-bench-")
+        lib_path = Path(tmp.name) / "density_ref.so"
+        cmd = [cc, *C_FLAGS, "-shared", "-fPIC", "-o", str(lib_path), str(C_SOURCE), "-lm"]
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        if done.returncode:
+            why = (done.stderr.strip().splitlines() or ["(no message)"])[0]
+            return None, f"the C reference did not compile: {' '.join(cmd)}: {why}"
+        lib = ctypes.CDLL(str(lib_path))
+        dp = ctypes.POINTER(ctypes.c_double)
+        lib.density_ref.argtypes = [ctypes.c_int64, dp, dp, dp, ctypes.c_double, ctypes.c_int,
+                                    dp, dp]
+        lib.density_ref.restype = ctypes.c_int
+        return cls(lib, tmp, cmd), ""
+
+    def run(self, x, y, m, h: float, reps: int) -> dict:
+        """Median seconds of search + density and of density only, the pairs, and rho."""
+        x, y, m = (np.ascontiguousarray(a, dtype=np.float64) for a in (x, y, m))
+        rho, out = np.empty(x.size), np.zeros(3)
+        ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))  # noqa: E731
+        if self._lib.density_ref(x.size, ptr(x), ptr(y), ptr(m), h, reps, ptr(rho), ptr(out)):
+            raise MemoryError("the C reference could not allocate its arrays")
+        return {"search_density_s": out[0], "density_s": out[1], "pairs": int(out[2]), "rho": rho}
+
+
+# ---------------------------------------------------------------------------------------------
+# sphlab's summation density on the workload
+
+
+def density_engine():
+    """sphlab's M4 kernel and density pass, bound exactly as a run binds them (State.passes)."""
+    from .registry import registries
+    from .specialize import engine_passes
+
+    regs = registries()
+    kernel = regs["kernel"].get("m4")()
+    passes = engine_passes(kernel, regs["wall_model"].get("normal_only")(),
+                           regs["viscosity"].get("none")())
+    return kernel, passes.density_pass
+
+
+def sphlab_density(x, y, m, h: float, reps: int, engine=None, cref=None):
+    """Median seconds of NeighborList.update + density_pass, and of density_pass alone.
+
+    The kernel enters through per-particle tensors G = I / h and sigma det G = sigma / h^2,
+    as in DensityHomogenization.density; the list has no skin (cutoff = the support 2h).
+    With ``cref``, each repeat also runs the C reference once, so that both see the same load
+    on a shared machine; returns (sphlab's figures, the C reference's figures or None).
+    """
+    from .neighbors import NeighborList
+
+    kernel, density_pass = engine or density_engine()
+    n, origin, period = x.size, np.zeros(2), np.zeros(2)
+    g = (np.full(n, 1.0 / h), np.zeros(n), np.zeros(n), np.full(n, 1.0 / h))
+    sdet, rho, w0 = np.full(n, kernel.sigma / (h * h)), np.empty(n), kernel.shape(0.0)
+    nl = NeighborList(kernel.support * h).allocate(x, y, origin, period)
+
+    def density():
+        density_pass(w0, True, x, y, m, sdet, *g, nl.table, nl.counts, period, n, rho)
+
+    def search_density():
+        nl.update(x, y, origin, period, force=True)
+        density()
+
+    search_density()  # compiles, or loads from the cache
+    keys = ("search_density_s", "density_s")
+    mine, theirs, c = {k: [] for k in keys}, {k: [] for k in keys}, None
+    for _ in range(reps):
+        if cref is not None:
+            c = cref.run(x, y, m, h, 1)
+            for k in keys:
+                theirs[k].append(c[k])
+        mine["search_density_s"].append(_timed(search_density))
+        mine["density_s"].append(_timed(density))
+    out = {k: statistics.median(v) for k, v in mine.items()}
+    out.update(pairs=int(nl.counts.sum()) + n, rho=rho.copy())
+    if c is not None:
+        c.update({k: statistics.median(v) for k, v in theirs.items()})
+    return out, c
+
+
+def _density_record(case, n, h, threads, seconds, pairs, reps, c, c_seconds, rel) -> dict:
+    rec = {"case": case, "n_particles": n, "h_over_dx": h, "threads": threads,
+           "seconds": seconds, "pairs_per_s": pairs / seconds, "pairs": pairs,
+           "pairs_per_particle": round(pairs / n, 2), "repeats": reps, "load_avg": _load()}
+    if c is not None:
+        rec.update(c_ref_seconds=c_seconds, c_ref_pairs_per_s=c["pairs"] / c_seconds,
+                   ratio_to_c=c_seconds / seconds, c_ref_max_rel_diff=rel,
+                   c_ref_pairs=c["pairs"])
+    return rec
+
+
+def density_cases(sizes, hs, two_threads, cref, quick) -> list[dict]:
+    """Search + density and density only, 1 thread, and 2 threads for the (n, h) listed."""
+    out, engine = [], density_engine()
+    for n in sizes:
+        x, y, m = lattice(n)
+        for h in hs:
+            reps = _repeats(n, quick)
+            for threads in [1] + ([2] if (n, h) in two_threads and _cores() >= 2 else []):
+                numba.set_num_threads(threads)
+                s, c = sphlab_density(x, y, m, h, reps, engine, cref)
+                rel = float(np.max(np.abs(s["rho"] - c["rho"]) / c["rho"])) if c else None
+                for case, key in ((SEARCH, "search_density_s"), (DENSITY, "density_s")):
+                    out.append(_density_record(case, x.size, h, threads, s[key], s["pairs"],
+                                               reps, c, c[key] if c else None, rel))
+                _progress(out[-2:])
+    numba.set_num_threads(1)
+    return out
+
+
+def _cores() -> int:
+    return min(os.cpu_count() or 1, numba.config.NUMBA_NUM_THREADS)
+
+
+# ---------------------------------------------------------------------------------------------
+# The Rayleigh scene: one scheme step, one corrector iteration
+
+
+def _scaled_overrides(n_target: int | None, extra: list[str]) -> list[str]:
+    """Overrides that scale the Rayleigh strip (length and height together) to ~n_target fluid."""
+    from .config import load_config
+
+    if n_target is None:
+        return list(extra)
+    scene = load_config(RAYLEIGH, list(extra)).scene
+    s = math.sqrt(n_target / ((scene.length / scene.dx) * (scene.height / scene.dx)))
+    return [*extra, f"scene.length={scene.length * s:.6g}", f"scene.height={scene.height * s:.6g}"]
+
+
+def rayleigh_state(n_target: int | None = None, extra: list[str] = ()):
+    """(scheme, state) as :func:`sphlab.run.simulate` builds them, before any relaxation."""
+    from .config import load_config
+    from .run import assemble
+    from .state import State
+
+    cfg = load_config(RAYLEIGH, _scaled_overrides(n_target, list(extra)))
+    plugins = assemble(cfg)
+    scheme, scene = plugins["scheme"], plugins["scene"]
+    p, nf, domain = scene.build(plugins["kernel"], np.random.default_rng(cfg.seed))
+    st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
+               plugins["orientation"], scene, skin=getattr(scheme.params, "skin", 0.3))
+    scheme.prepare(st)
+    return scheme, st
+
+
+def _corrector(scheme, st):
+    """One corrector iteration, density pass + correction pass, at today's fixed positions."""
+    xs, ys = st.p.x.copy(), st.p.y.copy()
+    dvx, dvy = np.zeros(st.nf), np.zeros(st.nf)
+    c = scheme.params.correction
+
+    def iteration():
+        scheme.density(st, xs, ys)
+        scheme.correct(st, xs, ys, c, dvx, dvy)
+
+    iteration()  # a first call may rebuild the list at these positions
+    return iteration
+
+
+def _beside_c(fn, reps, cref, lat, h):
+    """Median seconds of fn, and of a C density pass run before each repeat (same load)."""
+    mine, theirs, c = [], [], None
+    for _ in range(reps):
+        if cref is not None:
+            c = cref.run(*lat, h, 1)
+            theirs.append(c["density_s"])
+        mine.append(_timed(fn))
+    return statistics.median(mine), (dict(c, density_s=statistics.median(theirs)) if c else None)
+
+
+def _c_fields(rec, c, rate) -> None:
+    """C density passes per particle (on a lattice of as many particles) beside sphlab's rate."""
+    if c is None:
+        return
+    c_pp = c["density_s"] / c["rho"].size
+    rec.update(c_ref_pairs_per_s=c["pairs"] / c["density_s"], c_ref_seconds_per_particle=c_pp,
+               ratio_to_c=c_pp * rate, c_density_passes=1.0 / (c_pp * rate))
+
+
+def step_cases(n_target, kernel_name, extra, threads, cref, quick) -> list[dict]:
+    """A Rayleigh step per particle-iteration, and one corrector iteration alone."""
+    numba.set_num_threads(threads)
+    scheme, st = rayleigh_state(n_target, extra)
+    nf, reps, it = st.nf, _repeats(st.nf, quick), scheme.params.iterations
+    h = st.kernel.params.h / st.scene.params.dx
+    lat = lattice(nf) if cref else None
+    scheme.step(st)  # compiles or loads from the cache; the plate starts moving
+    rebuilds = st.stats["rebuilds"]
+    t_step, c_step = _beside_c(lambda: scheme.step(st), reps, cref, lat, h)
+    rebuilds = (st.stats["rebuilds"] - rebuilds) / reps
+    t_corr, c_corr = _beside_c(_corrector(scheme, st), reps, cref, lat, h)
+    numba.set_num_threads(1)
+    common = {"n_particles": nf, "n_total": len(st.p), "n_target": n_target, "h_over_dx": h,
+              "threads": threads, "kernel": kernel_name, "repeats": reps, "load_avg": _load()}
+    step = {"case": STEP, **common, "seconds": t_step, "seconds_per_particle_iteration":
+            t_step / (nf * it), "particle_iterations_per_s": nf * it / t_step, "iterations": it,
+            "neighbour_rebuilds_per_step": rebuilds}
+    corr = {"case": CORRECTOR, **common, "seconds": t_corr, "seconds_per_particle":
+            t_corr / nf, "particle_iterations_per_s": nf / t_corr}
+    _c_fields(step, c_step, step["particle_iterations_per_s"])
+    _c_fields(corr, c_corr, corr["particle_iterations_per_s"])
+    _progress([step, corr])
+    return [step, corr]
+
+
+def _elliptic_available() -> bool:
+    from .registry import registries
+
+    return "elliptic" in registries()["kernel"].entries
+
+
+def all_step_cases(sizes, cref, quick, notes) -> list[dict]:
+    """Paper size and the scaled sizes, circular and (when installed) elliptic kernels."""
+    kernels = [("m4", [])]
+    if _elliptic_available():
+        kernels.append(("elliptic f=0.6", ELLIPTIC))
+    else:
+        notes.append("elliptic kernel not registered: its Rayleigh cases were skipped")
+    out = []
+    for name, extra in kernels:
+        for n in sizes:
+            out += step_cases(n, name, extra, 1, cref, quick)
+    if not quick and _cores() >= 2:
+        out += step_cases(100_000, "m4", [], 2, cref, quick)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Subprocess cases: compile time, warm start, peak memory
+
+
+def _child_first_step(t_launch: float) -> dict:
+    """Launch to the end of the first time step of simulate() on configs/rayleigh.yaml."""
+    from .config import load_config
+    from .run import simulate
+
+    t_import = time.time()
+    dt = getattr(load_config(RAYLEIGH).scheme, "dt", 0.25)
+    cfg = load_config(RAYLEIGH, [f"run.t_end={2 * dt}", f"run.sample_every={dt}",
+                                 "run.figures=false", "run.snapshots=0"])
+    marks: list[float] = []
+    res = simulate(cfg, progress=lambda fraction, text: marks.append(time.time()))
+    return {"import_s": t_import - t_launch, "first_step_s": marks[0] - t_launch,
+            "compile_time_s": res.metrics.get("compile_time_s"), "status": res.metrics["status"],
+            "n_particles": res.metrics["n_particles"]}
+
+
+def _peak_rss() -> int:
+    """This process's peak resident memory in bytes.
+
+    Linux's VmHWM, not ru_maxrss: ru_maxrss survives exec, so a child of a large bench process
+    would report its parent's peak.
+    """
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    scale = 1 if sys.platform == "darwin" else 1024  # bytes on macOS, KiB elsewhere
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+
+
+def _child_memory(n: int) -> dict:
+    """Peak memory of building the Rayleigh scene with ~n fluid particles and one step.
+
+    tracemalloc sees numpy's arrays (not numba's internal ones): it starts after the imports,
+    which it would otherwise slow down many times over; the resident peak counts everything.
+    """
+    import tracemalloc
+
+    from . import config, run, state  # noqa: F401  (imported before tracing starts)
+
+    tracemalloc.start()
+    scheme, st = rayleigh_state(n or None)
+    scheme.step(st)
+    peak = tracemalloc.get_traced_memory()[1]
+    return {"n_particles": st.nf, "n_total": len(st.p), "peak_rss_bytes": _peak_rss(),
+            "tracemalloc_peak_bytes": peak}
+
+
+def _run_child(args: list[str], env=None, timeout: float = 600) -> tuple[dict, float]:
+    t0 = time.time()
+    done = subprocess.run([sys.executable, "-m", "sphlab.bench", "_child", *args, repr(t0)],
+                          capture_output=True, text=True, env=env, timeout=timeout)
+    wall = time.time() - t0
+    if done.returncode:
+        raise RuntimeError(f"bench child {args} failed:\n{done.stderr[-2000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1]), wall
+
+
+def _cli_one_step(env) -> float:
+    """Wall time of a one-step `sphlab run configs/rayleigh.yaml` (relaxation included)."""
+    with tempfile.TemporaryDirectory(prefix="sphlab-bench-run-") as out:
+        cmd = [sys.executable, "-m", "sphlab.cli", "run", str(RAYLEIGH), "--out", out,
+               "--no-progress", "--set", "run.t_end=0.25", "--set", "run.figures=false",
+               "--set", "run.snapshots=0"]
+        t0 = time.time()
+        done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+        if done.returncode:
+            raise RuntimeError(f"{' '.join(cmd)} failed:\n{done.stderr[-2000:]}")
+        return time.time() - t0
+
+
+def compile_cases() -> list[dict]:
+    """Cold (empty numba and sphlab caches) and warm (populated) starts, in subprocesses."""
+    out = []
+    with tempfile.TemporaryDirectory(prefix="sphlab-bench-cache-") as tmp:
+        env = {**os.environ, "NUMBA_CACHE_DIR": f"{tmp}/numba", "SPHLAB_CACHE_DIR": f"{tmp}/sphlab"}
+        for case in (COLD, WARM):
+            r, _ = _run_child(["first-step"], env)
+            out.append({"case": case, "n_particles": r["n_particles"], "h_over_dx": 1.0,
+                        "threads": 1, "seconds": r["first_step_s"], "import_s": r["import_s"],
+                        "compile_time_s": r["compile_time_s"], "particle_iterations_per_s": None,
+                        "load_avg": _load()})
+            _progress(out[-1:])
+        out.append({"case": "warm `sphlab run`, one step", "n_particles": out[-1]["n_particles"],
+                    "h_over_dx": 1.0, "threads": 1, "seconds": _cli_one_step(env),
+                    "particle_iterations_per_s": None, "load_avg": _load()})
+        _progress(out[-1:])
+    return out
+
+
+def memory_cases(n_big: int) -> list[dict]:
+    """Peak RSS at ~n_big fluid particles; per particle from the difference to the paper size."""
+    small, _ = _run_child(["memory", "0"])
+    big, wall = _run_child(["memory", str(n_big)])
+    per = (big["peak_rss_bytes"] - small["peak_rss_bytes"]) / (big["n_total"] - small["n_total"])
+    rec = {"case": MEMORY, "n_particles": big["n_particles"],
+           "n_total": big["n_total"], "h_over_dx": 1.0, "threads": 1, "seconds": wall,
+           "particle_iterations_per_s": None, "peak_rss_bytes": big["peak_rss_bytes"],
+           "baseline_rss_bytes": small["peak_rss_bytes"], "bytes_per_particle": per,
+           "tracemalloc_peak_bytes": big["tracemalloc_peak_bytes"], "load_avg": _load()}
+    _progress([rec])
+    return [rec]
+
+
+def _child_main(argv: list[str]) -> int:
+    what, arg, t_launch = argv[0], argv[1] if len(argv) > 2 else "", float(argv[-1])
+    numba.set_num_threads(1)
+    result = _child_first_step(t_launch) if what == "first-step" else _child_memory(int(arg))
+    print(json.dumps(result))
+    return 0
+
+
+# ---------------------------------------------------------------------------------------------
+# Report
+
+
+_T0 = time.time()
+
+
+def _progress(records) -> None:
+    """One line per finished case on stderr, so that a long bench shows where it is."""
+    for r in records:
+        label = r["case"] + (f" ({r['kernel']})" if r.get("kernel") else "")
+        print(f"  [{time.time() - _T0:5.0f} s] {label}, N={r['n_particles']}, "
+              f"h/dx={r['h_over_dx']}, threads={r['threads']}: {r['seconds']:.4g} s",
+              file=sys.stderr, flush=True)
+
+
+def _fmt(v, spec=".3g") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def _row(r: dict) -> str:
+    """A markdown row; the step cases' C rate is C density passes x particles per second."""
+    pairs = r.get("pairs_per_s")
+    rate = pairs or r.get("particle_iterations_per_s")
+    unit = "pairs/s" if pairs else "p-it/s" if rate else ""
+    c = r.get("c_ref_pairs_per_s") if pairs else r.get("c_ref_seconds_per_particle")
+    c = c if pairs or c is None else 1.0 / c
+    label = r["case"] + (f" ({r['kernel']})" if r.get("kernel") else "")
+    return (f"| {label} | {r['n_particles']} | {r['h_over_dx']} | {r['threads']} | "
+            f"{_fmt(r['seconds'])} | {_fmt(rate, '.3e')} {unit} | {_fmt(c, '.3e')} | "
+            f"{_fmt(r.get('ratio_to_c'), '.3f')} | {_fmt(r.get('c_density_passes'), '.1f')} | "
+            f"{_fmt(r.get('load_avg'))} |")
+
+
+HEADER = ("| case | N | h/dx | threads | seconds | sphlab rate | C rate | ratio to C | "
+          "C density passes | load |\n" + "| --- " * 10 + "|")
+
+
+def _find(cases, case, threads=1, **match):
+    return [r for r in cases if r["case"] == case and r["threads"] == threads
+            and all(r.get(k) == v for k, v in match.items())]
+
+
+def _verdict(ok: bool) -> str:
+    return "met" if ok else "missed"
+
+
+def targets(cases) -> list[str]:
+    """Issue 6's targets, each with the measured figure and 'met' or 'missed'."""
+    lines = [f"search + density >= 0.8 x C at N={r['n_particles']}, h/dx={r['h_over_dx']}: "
+             f"{r['ratio_to_c']:.2f} ({_verdict(r['ratio_to_c'] >= 0.8)})"
+             for r in _find(cases, SEARCH) if r["n_particles"] >= 50_000 and "ratio_to_c" in r]
+    corr = {r["n_target"]: r for r in _find(cases, CORRECTOR, kernel="m4")}
+    ref = corr.get(100_000)
+    if ref and "c_density_passes" in ref:
+        cp = ref["c_density_passes"]
+        lines.append(f"corrector iteration <= 2.5 C density passes per particle at "
+                     f"N={ref['n_particles']}: {cp:.2f} ({_verdict(cp <= 2.5)})")
+    for size in (None, 2000):
+        if ref and size in corr:
+            f = corr[size]["seconds_per_particle"] / ref["seconds_per_particle"]
+            lines.append(f"corrector iteration per particle at N={corr[size]['n_particles']} "
+                         f"<= 1.5 x N={ref['n_particles']}: {f:.2f} ({_verdict(f <= 1.5)})")
+    steps = [r for r in _find(cases, STEP, kernel="m4") if (r["n_target"] or 0) >= 10_000]
+    if len(steps) >= 2:
+        cost = [r["seconds_per_particle_iteration"] for r in steps]
+        lines.append(f"step cost per particle-iteration within 1.5 x from "
+                     f"N={steps[0]['n_particles']} to {steps[-1]['n_particles']}: max/min "
+                     f"{max(cost) / min(cost):.2f} "
+                     f"({_verdict(max(cost) / min(cost) <= 1.5)})")
+    for r in _find(cases, MEMORY):
+        gib = r["peak_rss_bytes"] / 2**30
+        lines.append(f"N={r['n_particles']} in 2 GiB: peak RSS {gib:.2f} GiB "
+                     f"({_verdict(gib <= 2)})")
+    for r in _find(cases, WARM):
+        lines.append(f"warm start to the first time step < 3 s: {r['seconds']:.2f} s "
+                     f"({_verdict(r['seconds'] < 3)})")
+    return lines
+
+
+def bench_main(args) -> int:
+    """`sphlab bench [--quick] [--json FILE]`; leaves numba's thread count as it found it."""
+    threads = numba.get_num_threads()
+    try:
+        return _bench(args)
+    finally:
+        numba.set_num_threads(threads)
+
+
+def _bench(args) -> int:
+    quick, notes, t0 = args.quick, [], time.time()
+    out = Path(args.json) if args.json else None
+    if out is not None and not out.parent.is_dir():  # before minutes of measuring, not after
+        raise UserError(f"--json {args.json}: no such directory {str(out.parent)!r}")
+    if _load() > 1.0:
+        notes.append(f"load average {_load()} at the start: other processes share the cores, "
+                     "so every figure is slower than on an idle machine (the ratios less so)")
+    numba.set_num_threads(1)
+    cref, why = CReference.build()
+    if why:
+        notes.append(f"C reference skipped: {why}")
+    command = " ".join(cref.command) if cref else "none"
+    print(f"sphlab bench{' --quick' if quick else ''}: {_cores()} cores, numba "
+          f"{numba.__version__}, load {_load()}; C reference: {command}",
+          file=sys.stderr)
+    if quick:
+        cases = density_cases([10_000], [1.0, 1.3], {(10_000, 1.0)}, cref, quick)
+    else:
+        cases = density_cases([10_000, 100_000, 1_000_000], [1.0, 1.3],
+                              {(100_000, 1.0), (1_000_000, 1.3)}, cref, quick)
+    if RAYLEIGH.exists():
+        sizes = [None] if quick else [None, 2000, 10_000, 100_000, 1_000_000]
+        cases += all_step_cases(sizes, cref, quick, notes)
+        if not quick:
+            cases += compile_cases() + memory_cases(1_000_000)
+    else:
+        notes.append(f"{RAYLEIGH} not found: the Rayleigh, compile and memory cases were skipped")
+    print(HEADER)
+    for r in cases:
+        print(_row(r))
+    print("\nTargets (issue 6, 1 thread):")
+    for line in targets(cases) or ["(none of the targets' sizes is measured with --quick)"]:
+        print(f"- {line}")
+    for line in notes:
+        print(f"note: {line}")
+    print(f"bench took {time.time() - t0:.0f} s", file=sys.stderr)
+    if out is not None:
+        try:
+            out.write_text(json.dumps(cases, indent=1) + "\n")
+        except OSError as exc:
+            raise UserError(f"--json {args.json}: cannot write: {exc.strerror}") from None
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_child_main(sys.argv[2:]) if sys.argv[1:2] == ["_child"] else 2)

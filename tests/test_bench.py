@@ -1,0 +1,94 @@
+"""`sphlab bench`: the quick bench runs and writes its JSON, and the C reference it divides by
+computes the same summation density as sphlab, both checked against an O(N^2) brute force.
+
+Without that cross-check a fast C figure could be fast because it is wrong, and every
+`ratio_to_c` would mean nothing.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from sphlab import bench
+from sphlab.cli import main
+
+REQUIRED = {"case", "n_particles", "h_over_dx", "threads", "seconds"}
+
+
+@pytest.fixture(scope="module")
+def cref():
+    ref, why = bench.CReference.build()
+    if ref is None:
+        pytest.skip(why)
+    return ref
+
+
+def brute_density(x, y, m, h):
+    """rho_a = sum_b m_b W(|r_ab|, h) over all pairs (self included), M4 written out afresh."""
+    r = np.hypot(x[:, None] - x[None, :], y[:, None] - y[None, :])
+    q = r / h
+    w = np.where(q < 1, 1 - 1.5 * q**2 + 0.75 * q**3, np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0))
+    return (w * m[None, :]).sum(axis=1) * 10 / (7 * math.pi * h * h), int((q < 2).sum())
+
+
+def scattered(n, seed):
+    """Uneven particles, not a lattice: clumps, empty cells, unequal masses."""
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([rng.uniform(0, 25, n // 2), rng.normal(5, 1.0, n - n // 2)])
+    y = np.concatenate([rng.uniform(-3, 14, n // 2), rng.normal(8, 0.7, n - n // 2)])
+    return x, y, rng.uniform(0.5, 1.5, n)
+
+
+@pytest.mark.parametrize("h", [1.0, 1.3])
+@pytest.mark.parametrize("points", ["lattice", "scattered"])
+def test_c_reference_and_sphlab_match_brute_force(cref, h, points):
+    x, y, m = bench.lattice(400) if points == "lattice" else scattered(500, 3)
+    exact, pairs = brute_density(x, y, m, h)
+    c = cref.run(x, y, m, h, reps=1)
+    s, _ = bench.sphlab_density(x, y, m, h, reps=1)
+    assert np.max(np.abs(c["rho"] - exact) / exact) < 1e-12
+    assert np.max(np.abs(s["rho"] - exact) / exact) < 1e-12
+    assert c["pairs"] == pairs == s["pairs"]
+
+
+def test_c_reference_matches_sphlab_on_the_workload(cref):
+    x, y, m = bench.lattice(20_000)
+    c = cref.run(x, y, m, 1.3, reps=1)
+    s, _ = bench.sphlab_density(x, y, m, 1.3, reps=1)
+    assert np.max(np.abs(c["rho"] - s["rho"]) / s["rho"]) < 1e-10
+    assert c["pairs"] == s["pairs"]
+    assert 20 < c["pairs"] / x.size < 22  # the issue's "about 21 per particle at h/dx = 1.3"
+
+
+def test_quick_bench_writes_the_cases(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--quick", "--json", str(out)]) == 0
+    cases = json.loads(out.read_text())
+    assert isinstance(cases, list) and cases
+    names = {r["case"] for r in cases}
+    assert {bench.SEARCH, bench.DENSITY, bench.STEP, bench.CORRECTOR} <= names
+    for r in cases:
+        assert REQUIRED <= r.keys(), r
+        assert r["seconds"] > 0
+        rate = r.get("pairs_per_s") or r.get("particle_iterations_per_s")
+        assert rate and rate > 0, r
+        if "ratio_to_c" in r:
+            assert r["c_ref_pairs_per_s"] > 0 and r["ratio_to_c"] > 0
+    for r in cases:
+        if r["case"] in (bench.SEARCH, bench.DENSITY) and "c_ref_pairs" in r:
+            assert r["c_ref_max_rel_diff"] < 1e-10
+            assert r["c_ref_pairs"] == r["pairs"]
+            assert math.isclose(r["ratio_to_c"], r["c_ref_seconds"] / r["seconds"])
+    table = capsys.readouterr().out
+    assert "| neighbour search + density | 10000 |" in table
+
+
+def test_unwritable_json_path_is_a_user_error_before_measuring(tmp_path, capsys):
+    missing = tmp_path / "no-such-dir" / "bench.json"
+    assert main(["bench", "--quick", "--json", str(missing)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --json") and "Traceback" not in err
