@@ -39,13 +39,15 @@ def _cmd_plugins(args) -> int:
 
 def _cmd_validate(args) -> int:
     from .config import dump_yaml, load_config
+    from .run import assemble
 
     problems = []
     for path in args.configs:
         try:
             cfg = load_config(path, args.set or [])
+            assemble(cfg)  # the plugins against each other, as `sphlab run` checks them
         except UserError as exc:
-            problems.extend(exc.problems)
+            problems.extend(p if p.startswith(str(path)) else f"{path}: {p}" for p in exc.problems)
             continue
         if not args.quiet:
             print(f"# {path}: valid; resolved:")
@@ -56,16 +58,83 @@ def _cmd_validate(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from .config import load_config
-    from .run import run_to_dir
+    """Check everything the user gave (config, plugins together, --out) before running."""
+    from pathlib import Path
+
+    from .config import load_config, to_dict
+    from .run import assemble, run_to_dir
+
+    def here(exc):  # problems from the plugins name the key, not the file: add it
+        return UserError([p if p.startswith(args.config) else f"{args.config}: {p}"
+                          for p in exc.problems])
 
     cfg = load_config(args.config, args.set or [])
-    metrics = run_to_dir(cfg, args.out, progress=not args.no_progress)
+    try:
+        assemble(cfg)
+    except UserError as exc:
+        raise here(exc) from None
+    out, config = Path(args.out), to_dict(cfg)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    if out.is_dir() and not args.force:
+        _refuse_foreign_results(out, config)
+    created = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot create the directory: {exc.strerror}") from None
+    # A previous run's files that this run may not rewrite must not pass for its own; only
+    # sphlab's own file names, and only in a run directory (it has config.yaml).
+    stale = ("metrics.json", "traceback.txt", "snapshots/snap_[0-9]*.npz",
+             "snapshots/snap_[0-9]*.vtk", "figures/profile_evolution.png")
+    for pattern in stale if (out / "config.yaml").is_file() else ():
+        for old in out.glob(pattern):
+            old.unlink()
+    try:
+        metrics = run_to_dir(cfg, out, progress=not args.no_progress)
+    except UserError as exc:  # a check that needs the built scene (e.g. a scheme's dt bound)
+        if created and not any(out.iterdir()):
+            out.rmdir()
+        raise here(exc) from None
     print(json.dumps({k: metrics.get(k) for k in (
         "status", "status_reason", "n_particles", "n_steps", "wall_time_s", "compile_time_s",
         "particle_steps_per_s", "nu_eff_ratio", "nu_delta_ratio", "nu_num",
         "velocity_retention") if k in metrics}, indent=2))
     return 0 if metrics.get("status") != "failed" else 1
+
+
+def _refuse_foreign_results(out, config: dict) -> None:
+    """UserError unless ``out`` is empty or holds a run of this very config (part of _cmd_run)."""
+    import yaml
+
+    force = "choose another directory, or pass --force to replace them"
+    if (out / "study.json").exists():
+        raise UserError(f"--out {out}: holds a study's results (study.json); {force}")
+    old = out / "config.yaml"
+    if not old.exists():
+        if any(out.iterdir()):
+            raise UserError(f"--out {out}: is not empty and holds no run (no config.yaml); "
+                            f"choose an empty or new directory, or pass --force to write into it")
+        return
+    try:
+        prev = yaml.safe_load(old.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        prev = None
+    if prev == config:
+        return
+
+    def flat(d, key):
+        if not isinstance(d, dict) or not d:
+            return {key: d}
+        return {k: v for sub, val in d.items()
+                for k, v in flat(val, f"{key}.{sub}".lstrip(".")).items()}
+
+    a, b = flat(prev if isinstance(prev, dict) else {}, ""), flat(config, "")
+    missing = object()
+    keys = sorted(k for k in set(a) | set(b) if k and a.get(k, missing) != b.get(k, missing))
+    shown = ", ".join(keys[:4]) + (f" and {len(keys) - 4} more" if len(keys) > 4 else "")
+    raise UserError(f"--out {out}: holds another run's results with a different config "
+                    f"({shown + ' differ' if shown else 'config.yaml unreadable'}); {force}")
 
 
 def _cmd_study(args) -> int:
@@ -110,6 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="dotted override, e.g. --set run.t_end=200 (repeatable)")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
+    s.add_argument("--force", action="store_true",
+                   help="write into DIR even if it holds another run's (or a study's) results")
     s.set_defaults(func=_cmd_run)
 
     s = sub.add_parser("study", help="run a sweep of configs (resumable) and report it")

@@ -38,6 +38,19 @@ class Plugin:
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.params!r})"
 
+    def check(self, plugins: dict) -> list[str]:
+        """Problems of this plugin alongside the run's others (``plugins``: family -> instance).
+
+        For what one Params model cannot see on its own, e.g. a scene's periodic length against
+        the kernel's support. ``sphlab.run.assemble`` calls it for every plugin of a config, so
+        ``sphlab validate``, ``sphlab run`` and a study's validation all report the problems,
+        before anything runs. Each string is one line naming the dotted key, its value and what
+        is allowed, e.g. ``"scene.length: 4 is too short for kernel 'm4': the periodic length
+        must be at least 2 (kernel radius 2 + neighbour skin 0.3) = 4.6; ..."``.
+        The default finds none.
+        """
+        return []
+
 
 @dataclass
 class Entry:

@@ -17,7 +17,7 @@ import numpy as np
 from . import __version__
 from .config import to_dict
 from .diagnostics.order import mean_psi6
-from .errors import UserError
+from .errors import PluginError, UserError
 from .monitor import StabilityMonitor, Unstable, profile_noise
 from .registry import registries
 from .state import State
@@ -35,18 +35,45 @@ class RunResult:
 
 
 def assemble(cfg):
-    """Plugins from the config, checked against each other."""
+    """Plugins from the config, checked against each other; one UserError lists every problem.
+
+    Checked here, before anything runs (``sphlab validate`` and a study's validation call this
+    too): numbers that are not finite (no parameter means anything at inf or nan; only the
+    stability monitor's bounds may be inf, "no bound"), a scheme's ``incompatible`` plugin
+    choices, and each plugin's :meth:`sphlab.registry.Plugin.check` against the others.
+    """
     regs = registries()
     plugins = {fam: regs[fam].create(getattr(cfg, fam)) for fam in regs if hasattr(cfg, fam)}
-    scheme = plugins["scheme"]
-    for family, why in scheme.incompatible.items():
-        if getattr(cfg, family).name in why:
-            raise UserError(f"{family}.name: {getattr(cfg, family).name!r} cannot be used with "
-                            f"scheme {scheme.name!r}: {why[getattr(cfg, family).name]}")
+    problems = []
+
+    def finite(node, key):
+        if isinstance(node, dict):
+            for k, v in node.items():
+                finite(v, f"{key}.{k}" if key else str(k))
+        elif isinstance(node, float) and not np.isfinite(node):
+            if not (np.isinf(node) and key.startswith("run.monitor.")):
+                problems.append(f"{key}: {node} is not allowed: the value must be a finite number")
+
+    finite(cfg.model_dump(), "")
+    scheme = plugins.get("scheme")
+    for family, why in getattr(scheme, "incompatible", {}).items():
+        name = getattr(getattr(cfg, family, None), "name", None)
+        if name in why:
+            problems.append(f"{family}.name: {name!r} cannot be used with scheme "
+                            f"{scheme.name!r}: {why[name]}")
+    # The checks compute with the values: they run only once the values are finite.
+    for family, plugin in (plugins.items() if not problems else ()):
+        try:
+            problems.extend(plugin.check(plugins))
+        except Exception as exc:  # a bug in the plugin, not the user's mistake
+            raise PluginError(f"{family} {plugin.name!r}: check() raised "
+                              f"{type(exc).__name__}: {exc}") from exc
+    if problems:
+        raise UserError(problems)
     return plugins
 
 
-def _sample(st, scheme, monitor, U) -> tuple[tuple, dict]:
+def _sample(st, scheme, U) -> tuple[tuple, dict]:
     p, nf = st.p, st.nf
     scheme.density(st, p.x, p.y)  # at x(t), not at the last tentative positions
     centers, u = st.scene.profile(st)
@@ -72,77 +99,101 @@ def _snapshot(st) -> dict:
     return {k: v.copy() for k, v in st.p.arrays().items()}
 
 
+@dataclass
+class _Plan:
+    """When things happen in a run, in steps."""
+
+    n_steps: int
+    sample_stride: int
+    snap_steps: set
+
+
+def _plan(cfg, scene, dt) -> _Plan:
+    t_end = cfg.run.t_end or scene.default_t_end
+    every = cfg.run.sample_every or scene.default_sample_every
+    n = max(int(round(t_end / dt)), 1)
+    k = cfg.run.snapshots
+    return _Plan(n, max(int(round(every / dt)), 1),
+                 {int(round(i * n / k)) for i in range(1, k + 1)} if k else set())
+
+
 def simulate(cfg, progress=None) -> RunResult:
     """Run a validated config. ``progress(fraction, text)`` is called as the run advances."""
     numba.set_num_threads(min(cfg.run.threads, numba.config.NUMBA_NUM_THREADS))
     plugins = assemble(cfg)
     scheme, scene = plugins["scheme"], plugins["scene"]
-    rng = np.random.default_rng(cfg.seed)
-    p, nf, domain = scene.build(plugins["kernel"], rng)
-    st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
-               plugins["orientation"], scene, skin=getattr(scheme.params, "skin", 0.3))
-    t_end = cfg.run.t_end or scene.default_t_end
-    every = cfg.run.sample_every or scene.default_sample_every
-    dt = scheme.dt
-    n_steps = max(int(round(t_end / dt)), 1)
-    sample_stride = max(int(round(every / dt)), 1)
-    snap_steps = set()
-    if cfg.run.snapshots:
-        snap_steps = {int(round(k * n_steps / cfg.run.snapshots)) for k in range(1, cfg.run.snapshots + 1)}
-    U = scene.reference_speed()
-    res = RunResult(metrics={"status": "ok", "status_reason": "", "n_particles": int(nf),
-                             "n_wall_particles": int(len(p) - nf), "sphlab_version": __version__})
+    plan = _plan(cfg, scene, scheme.dt)
+    res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__})
+    st, timing = None, {"compile": 0.0, "loop": 0.0}
     t0 = time.perf_counter()
-    compile_s = 0.0
     try:
-        scheme.prepare(st)
-        monitor = StabilityMonitor(cfg.run.monitor, U, scheme.rho0)
-        relax = getattr(scheme.params, "relax_steps", 0)
-        compile_s += _timed_first_steps(lambda: scheme.relax(st, 1), min(relax, 2))
-        scheme.relax(st, max(relax - 2, 0))
-        scene.initial_velocity(st.p, nf)
-        s, row = _sample(st, scheme, monitor, U)
-        res.samples.append(s)
-        res.timeseries.append(row)
-        t_loop = time.perf_counter()
-        first = []
-        for k in range(1, n_steps + 1):
-            ts = time.perf_counter()
-            scheme.step(st)
-            if k <= 2:
-                first.append(time.perf_counter() - ts)
-            monitor.every_step(st)
-            if k % sample_stride == 0 or k == n_steps:
-                s, row = _sample(st, scheme, monitor, U)
-                res.samples.append(s)
-                res.timeseries.append(row)
-                monitor.at_sample(st, row)
-                if progress:
-                    progress(k / n_steps, f"t={st.t:.4g}")
-            if k in snap_steps:
-                res.snapshots.append((st.t, _snapshot(st)))
-        loop_compile = max(first[0] - first[1], 0.0) if len(first) == 2 else 0.0
-        compile_s += loop_compile
-        loop_s = time.perf_counter() - t_loop - loop_compile
+        p, nf, domain = scene.build(plugins["kernel"], np.random.default_rng(cfg.seed))
+        res.metrics.update(n_particles=int(nf), n_wall_particles=int(len(p) - nf))
+        st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
+                   plugins["orientation"], scene, skin=getattr(scheme.params, "skin", 0.3))
+        _advance(cfg, scheme, st, plan, res, timing, progress)
     except Unstable as exc:
         res.metrics.update(status="unstable", status_reason=str(exc))
-        loop_s = time.perf_counter() - t0
     except UserError:
         raise
     except Exception as exc:  # a plugin's bug must not take a study down with it
         res.metrics.update(status="failed", status_reason=f"{type(exc).__name__}: {exc}")
         res.traceback = traceback.format_exc()
-        loop_s = time.perf_counter() - t0
     wall = time.perf_counter() - t0
+    loop_s = timing["loop"] or (wall - timing["compile"])
+    steps = st.step if st is not None else 0
+    nf = st.nf if st is not None else 0
     res.metrics.update({
-        "n_steps": int(st.step), "t_end": float(st.t), "dt": dt,
-        "wall_time_s": wall - compile_s, "compile_time_s": compile_s,
-        "particle_steps_per_s": (nf * st.step / loop_s) if loop_s > 0 and st.step else 0.0,
-        "neighbor_rebuilds": st.stats["rebuilds"],
+        "n_steps": int(steps), "t_end": float(st.t if st is not None else 0.0), "dt": scheme.dt,
+        "wall_time_s": wall - timing["compile"], "compile_time_s": timing["compile"],
+        "particle_steps_per_s": (nf * steps / loop_s) if loop_s > 0 and steps else 0.0,
+        "neighbor_rebuilds": st.stats["rebuilds"] if st is not None else 0,
     })
+    _finish(res, scene, plugins["viscosity"].nu)
+    return res
+
+
+def _advance(cfg, scheme, st, plan, res, timing, progress) -> None:
+    """Relax, set the initial flow, and step to the end, sampling and monitoring on the way."""
+    U = st.scene.reference_speed()
+    scheme.prepare(st)
+    monitor = StabilityMonitor(cfg.run.monitor, U, scheme.rho0)
+    relax = getattr(scheme.params, "relax_steps", 0)
+    timing["compile"] += _timed_first_steps(lambda: scheme.relax(st, 1), min(relax, 2))
+    scheme.relax(st, max(relax - 2, 0))
+    st.scene.initial_velocity(st.p, st.nf)
+    _record(st, scheme, res, U)
+    t_loop = time.perf_counter()
+    first = []
+    for k in range(1, plan.n_steps + 1):
+        ts = time.perf_counter()
+        scheme.step(st)
+        if k <= 2:
+            first.append(time.perf_counter() - ts)
+        monitor.every_step(st)
+        if k % plan.sample_stride == 0 or k == plan.n_steps:
+            monitor.at_sample(st, _record(st, scheme, res, U))
+            if progress:
+                progress(k / plan.n_steps, f"t={st.t:.4g}")
+        if k in plan.snap_steps:
+            res.snapshots.append((st.t, _snapshot(st)))
+        if k == 2:  # the first step's excess over the second is compile (or cache-load) time
+            timing["compile"] += max(first[0] - first[1], 0.0)
+    timing["loop"] = time.perf_counter() - t_loop - (timing["compile"] if len(first) == 2 else 0)
+
+
+def _record(st, scheme, res, U) -> dict:
+    sample, row = _sample(st, scheme, U)
+    res.samples.append(sample)
+    res.timeseries.append(row)
+    return row
+
+
+def _finish(res, scene, nu) -> None:
+    """The scene's measures and the run's conservation and order summaries."""
     if res.metrics["status"] != "failed" and len(res.samples) >= 2:
         try:
-            res.metrics.update(_measure(scene, res, plugins["viscosity"].nu))
+            res.metrics.update(_measure(scene, res, nu))
         except Exception as exc:
             res.metrics.update(status="failed", status_reason=f"measure: {type(exc).__name__}: {exc}")
             res.traceback = traceback.format_exc()
@@ -156,7 +207,6 @@ def simulate(cfg, progress=None) -> RunResult:
             / (abs(ts0["angular_momentum"]) or 1.0),
             "noise_final": ts1["noise"],
         })
-    return res
 
 
 def _timed_first_steps(one_step, n) -> float:

@@ -29,14 +29,17 @@ def tensor_arrays(theta, a, b):
     return g
 
 
-@nb.njit(cache=True, inline="always")
+# No disk cache for these two: they take the shape as an argument, and a cached function with a
+# dispatcher argument gains a new cache entry in every process. They are inlined into the
+# engine's (cached) loops; called from Python they compile once per process.
+@nb.njit(inline="always")
 def w_g(shape, sigma_det, rx, ry, g00, g01, g10, g11):
     u = g00 * rx + g01 * ry
     v = g10 * rx + g11 * ry
     return sigma_det * shape(np.sqrt(u * u + v * v))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(inline="always")
 def grad_w_g(dshape, sigma_det, rx, ry, g00, g01, g10, g11):
     """grad_r W at r = (rx, ry) = r_a - r_b, i.e. grad_a W_ab."""
     u = g00 * rx + g01 * ry

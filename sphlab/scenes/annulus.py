@@ -61,6 +61,19 @@ class Annulus(Scene):
         n = max(int(round((prm.r_out - prm.r_in) / prm.dx)), 1)
         return n, (prm.r_out - prm.r_in) / n
 
+    def check(self, plugins: dict) -> list[str]:
+        """The inner wall's rows (as many as the kernel's radius needs) must fit inside r_in."""
+        kernel = plugins.get("kernel")
+        if kernel is None:
+            return []
+        dr = self._dr()[1]
+        need = np.ceil(kernel.radius / dr) * dr
+        if self.params.r_in >= need:
+            return []
+        return [f"scene.r_in: {self.params.r_in:g} leaves no room inside for the inner wall that "
+                f"kernel {kernel.name!r} (radius {kernel.radius:g}) needs: r_in must be at least "
+                f"{need:g}; raise scene.r_in or lower kernel.h"]
+
     def build(self, kernel, rng):
         prm = self.params
         n, dr = self._dr()
@@ -102,6 +115,10 @@ class Annulus(Scene):
 
     def reference_speed(self) -> float:
         return self.params.circulation / self.params.r_in
+
+    def streamline_angle(self, x, y):
+        """Azimuthal: the free vortex's streamlines are the circles about the origin."""
+        return np.arctan2(y, x) + 0.5 * np.pi
 
     def profile(self, st):
         nf, p = st.nf, st.p

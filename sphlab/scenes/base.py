@@ -7,7 +7,6 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from ..kernels.tensor import tensor_arrays, w_g
 from ..registry import Params, Plugin
 
 
@@ -45,6 +44,15 @@ class Scene(Plugin):
     def reference_speed(self) -> float:
         return 1.0
 
+    def streamline_angle(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Angle from x of the reference flow's streamline at each (x, y) (any branch, mod pi).
+
+        For the ``scene`` orientation strategy; a scene without an analytic streamline has none.
+        """
+        raise NotImplementedError(
+            f"scene {self.name!r} has no analytic streamline direction, which the 'scene' "
+            f"orientation needs; use orientation 'mean_flow', 'velocity', 'shear' or 'fixed'")
+
     def profile(self, st) -> tuple[np.ndarray, np.ndarray]:
         """Bin centres and the binned streamwise (or azimuthal) velocity of the fluid."""
         raise NotImplementedError
@@ -66,12 +74,11 @@ def lattice_density(kernel, dx: float, dy: float) -> float:
     """sum_b m_b W(r_b) over an infinite dx-by-dy lattice (m = dx dy), major axis along x."""
     n = int(np.ceil(kernel.radius / min(dx, dy))) + 1
     i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="ij")
-    rx, ry = (i * dx).ravel(), (j * dy).ravel()
     a, b = kernel.axes()
-    g = tensor_arrays(np.zeros(1), a, b)
-    sdet = kernel.sigma / (a * b)
-    w = sum(w_g(kernel.shape, sdet, float(u), float(v), g[0][0], g[1][0], g[2][0], g[3][0])
-            for u, v in zip(rx, ry))
+    # q = |G r| with G = diag(1/a, 1/b): the shape is called from Python on plain floats, never
+    # handed to a compiled function as an argument (which would defeat numba's disk cache).
+    q = np.hypot(i * dx / a, j * dy / b).ravel()
+    w = sum(kernel.shape(float(qk)) for qk in q) * kernel.sigma / (a * b)
     return float(w * dx * dy)
 
 

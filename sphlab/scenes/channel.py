@@ -35,6 +35,20 @@ class ChannelScene(Scene):
         ny = max(int(round(prm.height / prm.dx)), 1)
         return nx, ny, prm.length / nx, prm.height / ny
 
+    def check(self, plugins: dict) -> list[str]:
+        """The periodic length must hold the neighbour search twice: the minimum image of
+        sphlab.space finds one image of each neighbour only if length >= 2 (radius + skin)."""
+        kernel, scheme = plugins.get("kernel"), plugins.get("scheme")
+        if kernel is None:
+            return []
+        skin = getattr(getattr(scheme, "params", None), "skin", 0.3)  # as sphlab.run.simulate
+        need = 2.0 * (kernel.radius + skin)
+        if self.params.length >= need:
+            return []
+        return [f"scene.length: {self.params.length:g} is too short for kernel {kernel.name!r}: "
+                f"the periodic length must be at least 2 (kernel radius {kernel.radius:g} + "
+                f"neighbour skin {skin:g}) = {need:g}; raise scene.length or lower kernel.h"]
+
     def lattice_density(self, kernel) -> float:
         nx, ny, dx, dy = self._grid()
         return lattice_density(kernel, dx, dy)
@@ -64,6 +78,10 @@ class ChannelScene(Scene):
         self._n_bottom = nb
         domain = Domain((0.0, -rows * dy), (L, H + rows * dy), (True, False))
         return p, fluid.x.size, domain
+
+    def streamline_angle(self, x, y):
+        """The channels' flows run along x."""
+        return np.zeros(np.shape(x))
 
     def profile(self, st):
         nf = st.nf

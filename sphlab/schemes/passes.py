@@ -103,6 +103,37 @@ def pressure_pass(iso, x, y, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, tabl
         outy[a] = -c * sy
 
 
+@nb.njit(cache=True, parallel=True, fastmath=FAST)
+def continuity_pass(iso, x, y, vx, vy, m, rho, kind, nx, ny, sdet,
+                    g00, g01, g10, g11, table, counts, period, nf, dhc, eta2, drho):
+    """d rho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab + delta-SPH, for fluid particles a < nf.
+
+    ``dhc`` = delta h c (0: no diffusion; Molteni & Colagrossi 2009). Fluid-wall gradients go
+    through the wall model's ``project``; the diffusion skips wall particles, whose mirrored
+    density equals rho_a.
+    """
+    for a in nb.prange(nf):
+        s = 0.0
+        d = 0.0
+        for k in range(counts[a]):
+            b = table[a, k]
+            rx = min_image(x[a] - x[b], period[0])
+            ry = min_image(y[a] - y[b], period[1])
+            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+                               g00[b], g01[b], g10[b], g11[b])
+            dvx = vx[a] - vx[b]
+            dvy = vy[a] - vy[b]
+            if kind[b] == WALL:
+                px, py = project(gx, gy, nx[b], ny[b])
+                s += m[b] * (dvx * px + dvy * py)
+            else:
+                s += m[b] * (dvx * gx + dvy * gy)
+                if dhc > 0.0:
+                    d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
+                          / (rx * rx + ry * ry + eta2))
+        drho[a] = s + dhc * d
+
+
 @nb.njit(cache=True)
 def homogenisation_pressure(rho, rho0, pt):
     """pt = (rho - rho0) / rho^2, the corrector's pressure term of Eq. 4."""

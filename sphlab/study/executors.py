@@ -1,0 +1,268 @@
+"""Executors: where a study's runs execute. Both call :func:`execute` once per run.
+
+``local``: ``workers`` single-process pools (concurrent.futures.ProcessPoolExecutor), each
+running one run at a time and kept for the next, so that numba's compile (or cache load) is paid
+once per process, not once per run. One pool per process means that a process that dies (a
+signal, the OOM killer, a crash in compiled code) breaks only its own pool: exactly the run it
+held is recorded as failed, and a fresh process takes its place.
+
+``dask``: a dask.distributed Client to a scheduler (or, with no address, a LocalCluster on
+loopback). The workers must see the results directory (a shared filesystem), since each run is
+written where it is executed.
+
+A run that raises, fails or turns unstable is a result: it never stops the study.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import multiprocessing as mp
+import os
+import shutil
+import signal
+import socket
+import sys
+import traceback
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import yaml
+
+from .. import __version__
+from ..errors import UserError
+from ..output import atomic_write
+from .store import TMP_MARK
+
+
+@dataclass
+class Job:
+    id: str
+    config: dict
+    dir: Path  # the final run directory
+
+
+def _summary(metrics: dict) -> dict:
+    return {k: metrics.get(k) for k in ("status", "status_reason", "wall_time_s")}
+
+
+def publish(tmp: Path, final: Path) -> bool:
+    """Move a complete run into place; False when another process finished it first."""
+    if (final / "metrics.json").exists():
+        shutil.rmtree(tmp, ignore_errors=True)
+        return False
+    if final.exists():  # an interrupted run's leftovers (its metrics.json never written)
+        shutil.rmtree(final)
+    os.rename(tmp, final)
+    return True
+
+
+def temp_dir(final: Path) -> Path:
+    tmp = final.with_name(f".{final.name}{TMP_MARK}{socket.gethostname()}-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    return tmp
+
+
+def write_failure(final: Path, config: dict, reason: str, tb: str = "") -> dict:
+    """A failed run's directory: its config, the reason and the traceback, published atomically."""
+    tmp = temp_dir(final)
+    metrics = {"status": "failed", "status_reason": reason, "sphlab_version": __version__}
+    atomic_write(tmp / "config.yaml", yaml.safe_dump(config, sort_keys=False))
+    if tb:
+        atomic_write(tmp / "traceback.txt", tb)
+    atomic_write(tmp / "metrics.json", json.dumps(metrics, indent=2, sort_keys=True))
+    publish(tmp, final)
+    return metrics
+
+
+def execute(config: dict, run_dir: str) -> dict:
+    """Run one resolved config into ``run_dir``: written next to it, renamed into place when done.
+
+    Runs inside a worker. An exception anywhere (not only inside the simulation, which records
+    its own) becomes a failed run; only the worker's death escapes, and the executor records it.
+    """
+    from ..config import validate
+    from ..output import read_metrics
+    from ..run import run_to_dir
+
+    final = Path(run_dir)
+    done = read_metrics(final)
+    if done is not None:  # finished meanwhile (a resumed study on a shared scheduler)
+        return _summary(done)
+    tmp = temp_dir(final)
+    try:
+        metrics = run_to_dir(validate(config), tmp, progress=False)
+    except Exception as exc:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return _summary(write_failure(final, config, f"{type(exc).__name__}: {exc}",
+                                      traceback.format_exc()))
+    publish(tmp, final)
+    return _summary(metrics)
+
+
+def _record(job: Job, reason: str, tb: str = "", died: bool = False) -> dict:
+    if died:  # what the dead process was writing
+        for tmp in job.dir.parent.glob(f".{job.dir.name}{TMP_MARK}*"):
+            shutil.rmtree(tmp, ignore_errors=True)
+    return _summary(write_failure(job.dir, job.config, reason, tb))
+
+
+# ---------------------------------------------------------------------------------------------
+# local
+
+
+def _init_worker(study_pid: int) -> None:
+    """Die with the study: an orphaned run would race the restarted study for the same run.
+
+    The parent is the forkserver (which dies with the study, see _forkserver.py) or the study.
+    """
+    if sys.platform.startswith("linux"):
+        try:  # SIGKILL when the parent exits
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    try:
+        os.kill(study_pid, 0)
+    except ProcessLookupError:  # the study died before prctl took effect
+        os._exit(1)
+    except PermissionError:
+        pass
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _context():
+    """Workers start from a clean process, never forked from the study itself: a process that
+    has run numba's threaded code (OpenMP) cannot fork safely. The forkserver imports sphlab once
+    and forks each worker from that."""
+    if "forkserver" not in mp.get_all_start_methods():
+        return mp.get_context("spawn")
+    ctx = mp.get_context("forkserver")
+    ctx.set_forkserver_preload(["sphlab.study._forkserver"])
+    return ctx
+
+
+class LocalExecutor:
+    name = "local"
+
+    def __init__(self, workers: int | None = None, target=execute):
+        self.workers = workers or default_workers()
+        self.target = target
+
+    def describe(self) -> str:
+        return f"local, {self.workers} worker process(es)"
+
+    def _pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(1, mp_context=_context(), initializer=_init_worker,
+                                   initargs=(os.getpid(),))
+
+    def run(self, jobs: list[Job], on_done: Callable[[Job, dict], None]) -> None:
+        queue = deque(jobs)
+        lanes: list[ProcessPoolExecutor | None] = [None] * min(self.workers, max(len(jobs), 1))
+        running: dict = {}  # future -> (lane, job)
+        clean = False
+        try:
+            while queue or running:
+                busy = {lane for lane, _ in running.values()}
+                for lane in range(len(lanes)):
+                    if queue and lane not in busy:
+                        lanes[lane] = lanes[lane] or self._pool()
+                        job = queue.popleft()
+                        running[lanes[lane].submit(self.target, job.config, str(job.dir))] = (lane, job)
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    lane, job = running.pop(fut)
+                    on_done(job, self._outcome(fut, job, lanes, lane))
+            clean = True
+        finally:
+            for pool in lanes:
+                if pool is not None:
+                    pool.shutdown(wait=clean, cancel_futures=True)
+
+    def _outcome(self, fut, job: Job, lanes: list, lane: int) -> dict:
+        try:
+            return fut.result()
+        except BrokenProcessPool:
+            lanes[lane].shutdown(wait=False)
+            lanes[lane] = None  # the next run of this lane gets a fresh process
+            return _record(job, "the worker process running it died (killed by a signal, out of "
+                                "memory, or a crash in compiled code)", died=True)
+        except Exception as exc:  # raised by the worker outside execute's own guard
+            return _record(job, f"{type(exc).__name__}: {exc}",
+                           "".join(traceback.format_exception(exc)))
+
+
+# ---------------------------------------------------------------------------------------------
+# dask
+
+
+class DaskExecutor:
+    name = "dask"
+    connect_timeout = "10s"  # a scheduler that does not answer in this time is a user error
+
+    def __init__(self, scheduler: str | None = None, workers: int | None = None, target=execute):
+        self.scheduler, self.workers, self.target = scheduler, workers, target
+
+    def describe(self) -> str:
+        where = self.scheduler or "a LocalCluster on 127.0.0.1"
+        return f"dask, scheduler {where}"
+
+    def _client(self):
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise UserError("--executor dask needs dask.distributed: pip install 'sphlab[dask]'") from None
+        if self.scheduler:
+            try:
+                return Client(self.scheduler, timeout=self.connect_timeout), None
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise UserError(f"cannot reach the dask scheduler at {self.scheduler}: {exc}") from None
+        cluster = LocalCluster(n_workers=self.workers or default_workers(), threads_per_worker=1,
+                               processes=True, host="127.0.0.1", dashboard_address=None)
+        return Client(cluster), cluster
+
+    def run(self, jobs: list[Job], on_done: Callable[[Job, dict], None]) -> None:
+        from distributed import as_completed
+
+        client, cluster = self._client()
+        try:
+            futures = {client.submit(self.target, job.config, str(job.dir), pure=False,
+                                     key=f"sphlab-run-{job.id}"): job for job in jobs}
+            for fut in as_completed(futures):
+                on_done(futures[fut], self._outcome(fut, futures[fut]))
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+    def _outcome(self, fut, job: Job) -> dict:
+        try:
+            summary = fut.result()
+        except Exception as exc:
+            if type(exc).__name__ == "KilledWorker":  # dask gave up after workers died on it
+                return _record(job, f"the dask workers running it died: {exc}", died=True)
+            return _record(job, f"{type(exc).__name__}: {exc}",
+                           "".join(traceback.format_exception(exc)))
+        if not (job.dir / "metrics.json").exists():
+            return _record(job, "the dask worker finished it, but its run directory is not "
+                                f"visible here ({job.dir}): the workers need a shared filesystem")
+        return summary
+
+
+def make_executor(name: str, workers: int | None, scheduler: str | None, target=execute):
+    if name == "dask":
+        return DaskExecutor(scheduler, workers, target)
+    if scheduler:
+        raise UserError("--scheduler is for --executor dask")
+    return LocalExecutor(workers, target)

@@ -1,0 +1,393 @@
+"""A study's figures, drawn from results.csv and the runs' stored profiles.csv alone.
+
+    nu_eff_vs_f.png      effective viscosity nu_eff / nu against f, one line per kernel, wall
+                         model and orientation strategy (paper Sec. 3.3)
+    speed_accuracy.png   cost against error |metric - target|, the Pareto front marked
+    stability_map.png    run status over two swept parameters (stability_map_2.png, ... for more)
+    fig08_uniform.png    u(y) over time, uniform inviscid flow, one panel per wall model (Fig. 8)
+    fig10_parabolic.png  u(y) at the last sample against the initial parabola (Fig. 10)
+    fig12_delta_t.png    boundary-layer thickness delta(0.01 U) against t, and theory (Fig. 12)
+    fig13_delta_f.png    delta at the last sample against f, and theory (Fig. 13)
+    fig15_annulus.png    u_theta(r) over time, solid-body rotation dotted (Fig. 15)
+
+Each function returns [(file name, caption)] for what it drew (nothing when the study has no
+data for it), so the report lists exactly the figures that exist.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from ..diagnostics.fits import delta_thickness  # noqa: E402
+from .frame import STATUS_ORDER, label, numeric, series_columns, short  # noqa: E402
+
+DELTA_COEF = 3.6428  # delta(0.01 U) = 2 erfcinv(0.01) sqrt(nu t), Stokes' first problem
+STATUS_STYLE = {"ok": ("o", "tab:green"), "unstable": ("X", "tab:orange"),
+                "failed": ("s", "tab:red"), "missing": ("s", "lightgray")}
+
+
+def _save(fig, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def _lines_by_group(ax, df, x, y, groups, **kw):
+    for key, sub in df.groupby(groups, dropna=False, sort=True) if groups else [((), df)]:
+        g = sub.assign(_x=x[sub.index], _y=y[sub.index]).groupby("_x")["_y"]
+        mean, std = g.mean(), g.std().fillna(0.0)
+        lab = label(sub.iloc[0], groups) if groups else None
+        ax.errorbar(mean.index, mean.values, yerr=std.values, marker="o", ms=4, capsize=2,
+                    label=lab, **kw)
+
+
+def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
+    if opts.metric not in df.columns:
+        return []
+    ok = df[(df["status"] == "ok") & numeric(df, opts.metric).notna()]
+    if ok.empty:
+        return []
+    x = numeric(ok, opts.x, opts.missing_x)
+    groups = series_columns(ok, swept, exclude=("seed", opts.x))
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    _lines_by_group(ax, ok, x, numeric(ok, opts.metric), groups)
+    bad = df[df["status"].isin(["unstable", "failed"])]
+    if not bad.empty:
+        ax.plot(numeric(bad, opts.x, opts.missing_x), np.full(len(bad), ax.get_ylim()[1]), "x",
+                color="tab:red", label="unstable / failed")
+    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax.set_xlabel(opts.x + (f" (runs without it at {opts.missing_x:g})" if opts.missing_x == 0 else ""))
+    ax.set_ylabel(opts.metric)
+    ax.set_title(f"effective viscosity against {opts.x}", fontsize=10)
+    if groups or not bad.empty:
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, out / "nu_eff_vs_f.png")
+    return [("nu_eff_vs_f.png", f"{opts.metric} against {opts.x}; dashed: exact (1); error bars: "
+                                "spread over seeds")]
+
+
+def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
+    """Indices of the points that no other point beats in both cost and error, by cost."""
+    order = np.lexsort((error, cost))
+    front, best = [], np.inf
+    for i in order:
+        if error[i] < best:
+            front.append(i)
+            best = error[i]
+    return np.array(front, dtype=int)
+
+
+def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
+    if opts.metric not in df.columns or opts.cost not in df.columns:
+        return []
+    ok = df[df["status"] == "ok"].copy()
+    ok["_cost"] = numeric(ok, opts.cost)
+    ok["_err"] = (numeric(ok, opts.metric) - opts.target).abs()
+    ok = ok[np.isfinite(ok["_cost"]) & np.isfinite(ok["_err"]) & (ok["_cost"] > 0)]
+    if ok.empty:
+        return []
+    groups = series_columns(ok, swept)
+    fig, ax = plt.subplots(figsize=(6, 4.2))
+    for key, sub in ok.groupby(groups, dropna=False) if groups else [((), ok)]:
+        ax.scatter(sub["_cost"], sub["_err"].clip(lower=1e-6), s=18,
+                   label=label(sub.iloc[0], groups[:3]) if groups else None)
+    front = pareto_front(ok["_cost"].to_numpy(), ok["_err"].to_numpy())
+    fc, fe = ok["_cost"].to_numpy()[front], ok["_err"].clip(lower=1e-6).to_numpy()[front]
+    ax.step(fc, fe, where="post", color="k", lw=1)
+    ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(opts.cost)
+    ax.set_ylabel(f"|{opts.metric} - {opts.target:g}|")
+    ax.set_title("cost against accuracy", fontsize=10)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    _save(fig, out / "speed_accuracy.png")
+    return [("speed_accuracy.png", f"{opts.cost} against |{opts.metric} - {opts.target:g}| for "
+                                   "the runs that finished; circled: the Pareto front")]
+
+
+def _axis(df: pd.DataFrame, col: str, missing: float) -> tuple[pd.Series, list | None]:
+    """A swept column as plot positions: numbers as they are, names (orientation.name) as
+    0, 1, 2, ... with their tick labels."""
+    values = numeric(df, col)
+    raw = df[col]
+    if (values.isna() & raw.notna()).any():
+        cats = sorted(raw.dropna().astype(str).unique())
+        return raw.astype(str).map({c: i for i, c in enumerate(cats)}).astype(float), cats
+    return values.fillna(missing), None
+
+
+def _map_cases(d: pd.DataFrame) -> pd.DataFrame:
+    """The cases that sweep both map axes, or else those that sweep one."""
+    n = d.groupby("case")[["_x", "_y"]].transform(lambda v: v.nunique())
+    both = d[(n["_x"] > 1) & (n["_y"] > 1)]
+    return both if not both.empty else d[(n["_x"] > 1) | (n["_y"] > 1)]
+
+
+def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stability_map.png") -> list:
+    if opts.x not in df.columns or opts.y not in df.columns:
+        return []
+    (x, xcats), (y, ycats) = _axis(df, opts.x, opts.missing), _axis(df, opts.y, opts.missing)
+    d = _map_cases(df.assign(_x=x, _y=y))
+    if d.empty:
+        return []
+    groups = series_columns(d, swept, exclude=("seed", opts.x, opts.y))
+    panels = list(d.groupby(groups, dropna=False)) if groups else [((), d)]
+    panels = panels[:6]
+    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels) + 1, 3.6), squeeze=False)
+    names = {v: k for k, v in STATUS_ORDER.items()}
+    for ax, (key, sub) in zip(axes[0], panels):
+        worst = sub.assign(_rank=sub["status"].map(STATUS_ORDER).fillna(3)) \
+            .groupby(["_x", "_y"])["_rank"].max().reset_index()
+        for rank, cell in worst.groupby("_rank"):
+            marker, color = STATUS_STYLE[names[int(rank)]]
+            ax.scatter(cell["_x"], cell["_y"], marker=marker, color=color, s=60,
+                       label=names[int(rank)])
+        for cats, set_ticks in ((xcats, ax.set_xticks), (ycats, ax.set_yticks)):
+            if cats:
+                set_ticks(range(len(cats)), cats, fontsize=7)
+        ax.set_xlabel(opts.x)
+        ax.set_ylabel(opts.y)
+        ax.set_title(label(sub.iloc[0], groups) if groups else "status", fontsize=8)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, out / name)
+    return [(name, f"status over {opts.x} and {opts.y} (the worst over seeds and other runs in a "
+                   "cell)")]
+
+
+# ---------------------------------------------------------------------------------------------
+# profile figures (the paper's Figs. 8, 10, 12, 13, 15), from the runs' profiles.csv
+
+
+def _profiles(store, rid: str) -> pd.DataFrame | None:
+    path = store.run_dir(rid) / "profiles.csv"
+    if not path.exists():
+        return None
+    prof = pd.read_csv(path)
+    return prof if not prof.empty else None
+
+
+def _scene(df, scene: str) -> pd.Series:
+    if "scene.name" not in df.columns:
+        return pd.Series(False, index=df.index)
+    return df["scene.name"] == scene
+
+
+def _series(df, scene: str, swept: list, opts):
+    """One run per series of this scene (the lowest seed), at most opts.max_series."""
+    sub = df[_scene(df, scene) & df["status"].isin(["ok", "unstable"])]
+    if sub.empty:
+        return [], []
+    if "seed" in sub.columns:
+        sub = sub.sort_values("seed", kind="stable")
+    cols = series_columns(sub, swept)
+    firsts = sub.groupby(cols, dropna=False, sort=False).head(1) if cols else sub.head(1)
+    return [row for _, row in firsts.iterrows()][: opts.max_series], cols
+
+
+def _pick_times(times: np.ndarray, n: int) -> np.ndarray:
+    idx = np.unique(np.round(np.linspace(0, len(times) - 1, min(n, len(times)))).astype(int))
+    return times[idx]
+
+
+def _evolution_panels(store, rows, cols, coord, opts, out, name, caption, solid_body=False):
+    fig, axes = plt.subplots(1, len(rows), figsize=(3.4 * len(rows) + 0.6, 4.4), squeeze=False,
+                             sharey=True)
+    drawn = 0
+    for ax, row in zip(axes[0], rows):
+        prof = _profiles(store, row["run_id"])
+        if prof is None:
+            continue
+        times = np.sort(prof["t"].unique())
+        cmap = plt.get_cmap("viridis")
+        picked = _pick_times(times, opts.times)
+        for k, t in enumerate(picked):
+            p = prof[prof["t"] == t]
+            ax.plot(p["u"], p[coord], "o-", ms=2, lw=1, color=cmap(k / max(len(picked) - 1, 1)),
+                    label=f"t = {t:g}")
+        if solid_body:
+            p0 = prof[prof["t"] == times[0]].dropna()
+            r, u = p0[coord].to_numpy(), p0["u"].to_numpy()
+            omega = np.trapezoid(u * r ** 2, r) / np.trapezoid(r ** 3, r)  # same angular momentum
+            ax.plot(omega * r, r, ":", color="k", label="solid body")
+        ax.set_title(label(row, cols) + ("" if row["status"] == "ok" else f" ({row['status']})"),
+                     fontsize=8)
+        ax.set_xlabel("u_theta" if coord == "r" else "u")
+        ax.legend(fontsize=6)
+        drawn += 1
+    axes[0][0].set_ylabel(coord)
+    if not drawn:
+        plt.close(fig)
+        return []
+    fig.tight_layout()
+    _save(fig, out / name)
+    return [(name, caption)]
+
+
+def fig08(store, df, swept, opts, out):
+    rows, cols = _series(df, "uniform_channel", swept, opts)
+    if not rows:
+        return []
+    return _evolution_panels(store, rows, cols, "y", opts, out, "fig08_uniform.png",
+                             "uniform inviscid flow between slip plates: u(y) over time, per "
+                             "wall model (paper Fig. 8)")
+
+
+def fig15(store, df, swept, opts, out):
+    rows, cols = _series(df, "annulus", swept, opts)
+    if not rows:
+        return []
+    return _evolution_panels(store, rows, cols, "r", opts, out, "fig15_annulus.png",
+                             "free vortex in the annulus: u_theta(r) over time; dotted: "
+                             "solid-body rotation of equal angular momentum (paper Fig. 15)",
+                             solid_body=True)
+
+
+def fig10(store, df, swept, opts, out):
+    rows, cols = _series(df, "parabolic_channel", swept, opts)
+    fig, ax = plt.subplots(figsize=(5, 5))
+    drawn, t_last = 0, None
+    for row in rows:
+        prof = _profiles(store, row["run_id"])
+        if prof is None:
+            continue
+        times = np.sort(prof["t"].unique())
+        if not drawn:
+            p0 = prof[prof["t"] == times[0]]
+            ax.plot(p0["u"], p0["y"], "o", color="k", ms=4, label="initial")
+        t_last = times[-1]
+        p = prof[prof["t"] == t_last]
+        ax.plot(p["u"], p["y"], "o-", ms=3, mfc="none", lw=1,
+                label=f"{label(row, cols)}, t = {t_last:g}")
+        drawn += 1
+    if not drawn:
+        plt.close(fig)
+        return []
+    ax.set_xlabel("u")
+    ax.set_ylabel("y")
+    ax.set_title("inviscid parabolic flow: u(y) at the last sample", fontsize=9)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    _save(fig, out / "fig10_parabolic.png")
+    return [("fig10_parabolic.png", "parabolic inviscid flow: u(y) at the last sample against the "
+                                    "initial profile (paper Fig. 10)")]
+
+
+def _delta_series(prof: pd.DataFrame, U: float) -> tuple[np.ndarray, np.ndarray]:
+    ts = np.sort(prof["t"].unique())
+    ts = ts[ts > 0]
+    deltas = [delta_thickness(prof.loc[prof["t"] == t, "y"], prof.loc[prof["t"] == t, "u"], U)
+              for t in ts]
+    return ts, np.array(deltas)
+
+
+def _rayleigh_nu_u(store, row) -> tuple[float, float]:
+    """nu and U of a Rayleigh run, from its stored config.yaml."""
+    import yaml
+
+    path = store.run_dir(row["run_id"]) / "config.yaml"
+    cfg = yaml.safe_load(path.read_text()) if path.exists() else {}
+    nu = (cfg.get("viscosity") or {}).get("nu", np.nan)
+    U = (cfg.get("scene") or {}).get("u_wall", 1.0)
+    return float(nu), float(U)
+
+
+def fig12(store, df, swept, opts, out):
+    rows, cols = _series(df, "rayleigh", swept, opts)
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    drawn, nu, t_max = 0, np.nan, 0.0
+    for row in rows:
+        prof = _profiles(store, row["run_id"])
+        if prof is None:
+            continue
+        nu, U = _rayleigh_nu_u(store, row)
+        ts, deltas = _delta_series(prof, U)
+        ax.plot(ts, deltas, "o-", ms=3, lw=1, label=label(row, cols))
+        t_max = max(t_max, ts.max(initial=0.0))
+        drawn += 1
+    if not drawn:
+        plt.close(fig)
+        return []
+    if np.isfinite(nu) and t_max > 0:
+        t = np.linspace(0, t_max, 200)
+        ax.plot(t, DELTA_COEF * np.sqrt(nu * t), "k-", lw=1.2, label=f"theory, nu = {nu:g}")
+    ax.set_xlabel("t")
+    ax.set_ylabel("delta (u = 0.01 U)")
+    ax.set_title("Rayleigh flow: boundary-layer thickness", fontsize=9)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    _save(fig, out / "fig12_delta_t.png")
+    return [("fig12_delta_t.png", "Rayleigh flow: boundary-layer thickness delta(0.01 U) against t, "
+                                  "solid: theory 3.6428 sqrt(nu t) (paper Fig. 12)")]
+
+
+def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
+    sub = df[_scene(df, "rayleigh") & (df["status"] == "ok")]
+    if sub.empty:
+        return []
+    groups = series_columns(sub, swept, exclude=("seed", x))
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    theory = []
+    for key, g in sub.groupby(groups, dropna=False) if groups else [((), sub)]:
+        fs, ds = [], []
+        for _, row in g.iterrows():
+            prof = _profiles(store, row["run_id"])
+            if prof is None:
+                continue
+            nu, U = _rayleigh_nu_u(store, row)
+            ts, deltas = _delta_series(prof, U)
+            if len(ts):
+                fs.append(numeric(g.loc[[row.name]], x, 0.0).iloc[0])
+                ds.append(deltas[-1])
+                theory.append(DELTA_COEF * np.sqrt(nu * ts[-1]))
+        if fs:
+            order = np.argsort(fs)
+            ax.plot(np.array(fs)[order], np.array(ds)[order], "o-", ms=4,
+                    label=label(g.iloc[0], groups) if groups else None)
+    if not theory:
+        plt.close(fig)
+        return []
+    ax.axhline(np.mean(theory), color="k", lw=1.2, label="theory")
+    ax.set_xlabel(f"{short(x)} (circular kernel: 0)")
+    ax.set_ylabel("delta at the last sample")
+    ax.set_title("Rayleigh flow: boundary-layer thickness against f", fontsize=9)
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    _save(fig, out / "fig13_delta_f.png")
+    return [("fig13_delta_f.png", "Rayleigh flow: delta(0.01 U) at the last sample against the "
+                                  "flattening f; line: theory (paper Fig. 13)")]
+
+
+def draw_all(store, df: pd.DataFrame, swept: list, figures, out: Path) -> tuple[list, list]:
+    """Every figure the study asks for and has data for: ([(file, caption)], [problems])."""
+    drawn, problems = [], []
+    jobs = [("nu_eff_vs_f", figures.nu_eff_vs_f, lambda o: nu_eff_vs_f(df, swept, o, out)),
+            ("speed_accuracy", figures.speed_accuracy, lambda o: speed_accuracy(df, swept, o, out))]
+    for k, opts in enumerate(figures.stability_map or []):
+        name = "stability_map.png" if k == 0 else f"stability_map_{k + 1}.png"
+        jobs.append(("stability_map", opts,
+                     lambda o, name=name: stability_map(df, swept, o, out, name)))
+    for fn in (fig08, fig10, fig12, fig13, fig15):
+        jobs.append(("profiles", figures.profiles, lambda o, fn=fn: fn(store, df, swept, o, out)))
+    for name, opts, job in jobs:
+        if opts is None or df.empty:
+            continue
+        try:
+            drawn += job(opts)
+        except Exception as exc:  # a figure is never worth the report
+            problems.append(f"{name}: {type(exc).__name__}: {exc}")
+        finally:
+            plt.close("all")
+    return drawn, problems

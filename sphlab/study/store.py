@@ -1,0 +1,156 @@
+"""The results store: one directory per run, named by a hash of what decides its result.
+
+    DIR/study.json          the study as run: its spec and its points (case, swept values, run id)
+    DIR/runs/<id>/          a finished run (sphlab.output's run directory); <id> is the first 16
+                            hex digits of sha256(resolved config, sphlab version)
+    DIR/runs/.<id>.tmp-*    a run being written: renamed to runs/<id> only when complete
+    DIR/results.csv         one row per point, rebuilt from the run directories
+    DIR/.lock               held while a study runs in DIR
+
+A run is complete if and only if runs/<id>/metrics.json exists (it is written last, and the
+directory only gets its name once everything is in it), so an interrupted run is never taken
+for a finished one, and a finished one is never run again.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import shutil
+from contextlib import contextmanager
+from pathlib import Path
+
+import pandas as pd
+
+from .. import __version__
+from ..errors import UserError
+from ..output import atomic_write
+
+TMP_MARK = ".tmp-"
+
+
+def run_id(config: dict, version: str = __version__) -> str:
+    """sha256 of the resolved config and the sphlab version, as canonical JSON: 16 hex digits."""
+    blob = json.dumps({"config": config, "sphlab": version}, sort_keys=True,
+                      separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flat(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def lookup(config: dict, key: str):
+    """A dotted key's value in a resolved config; None where the config has no such key."""
+    node = config
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+class Store:
+    def __init__(self, root):
+        self.root = Path(root)
+        self.runs = self.root / "runs"
+
+    def run_dir(self, rid: str) -> Path:
+        return self.runs / rid
+
+    def is_complete(self, rid: str) -> bool:
+        return (self.run_dir(rid) / "metrics.json").exists()
+
+    @contextmanager
+    def lock(self):
+        """Only one study at a time in a directory: two would run the same runs twice."""
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            fd = os.open(self.root / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:  # a file in the way, no permission: the user's to fix
+            raise UserError(f"{self.root}: cannot use as a results directory: "
+                            f"{exc.strerror}") from None
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise UserError(f"{self.root}: another study is running in this directory") from None
+            yield
+        finally:
+            os.close(fd)
+
+    def clean_stale(self) -> int:
+        """Remove half-written runs of an earlier, interrupted study (call with the lock held)."""
+        n = 0
+        if self.runs.exists():
+            for p in self.runs.iterdir():
+                if p.name.startswith(".") and TMP_MARK in p.name:
+                    shutil.rmtree(p, ignore_errors=True)
+                    n += 1
+        return n
+
+    # -- the study's manifest ------------------------------------------------------------------
+
+    def write_manifest(self, manifest: dict) -> None:
+        atomic_write(self.root / "study.json", json.dumps(manifest, indent=1, default=str))
+
+    def read_manifest(self) -> dict:
+        path = self.root / "study.json"
+        if not path.exists():
+            raise UserError(f"{self.root}: not a study directory (no study.json; run "
+                            f"'sphlab study STUDY --out {self.root}' first)")
+        return json.loads(path.read_text())
+
+    # -- the table -----------------------------------------------------------------------------
+
+    def results_frame(self, manifest: dict | None = None) -> pd.DataFrame:
+        """One row per point of the study: swept keys, plugin names, metrics, status, timing."""
+        manifest = manifest or self.read_manifest()
+        swept = manifest["swept"]
+        rows = [self._row(pt, swept) for pt in manifest["points"]]
+        df = pd.DataFrame(rows)
+        if df.empty:
+            return df
+        first = ["run_id", "case", "status", "reason"]
+        swept_cols = [c for k in swept for c in df.columns if c == k or c.startswith(k + ".")]
+        names = [c for c in df.columns if c.endswith(".name") and c not in swept_cols]
+        order = list(dict.fromkeys(first + names + swept_cols))
+        return df[order + [c for c in df.columns if c not in order]]
+
+    def _row(self, pt: dict, swept: list[str]) -> dict:
+        rid = pt["id"]
+        row = {"run_id": rid, "case": pt["case"]}
+        config = pt.get("config") or {}
+        for family, section in config.items():
+            if isinstance(section, dict) and "name" in section:
+                row[f"{family}.name"] = section["name"]
+        for key in swept:
+            value = lookup(config, key)
+            if isinstance(value, dict):  # a whole section was swept: its leaves are columns
+                row.update(_flat(value, key + "."))
+            else:
+                row[key] = value
+        path = self.run_dir(rid) / "metrics.json"
+        if not path.exists():
+            row.update(status="missing", reason="not run yet, or interrupted")
+            return row
+        metrics = json.loads(path.read_text())
+        row["status"] = metrics.pop("status", "unknown")
+        row["reason"] = metrics.pop("status_reason", "")
+        for k, v in metrics.items():
+            row[k] = "; ".join(map(str, v)) if isinstance(v, list) else v
+        return row
+
+    def write_results(self, manifest: dict | None = None) -> pd.DataFrame:
+        df = self.results_frame(manifest)
+        atomic_write(self.root / "results.csv", df.to_csv(index=False))
+        return df

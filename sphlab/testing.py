@@ -1,0 +1,304 @@
+"""The checks every plugin of a family must pass, for plugin authors' own test suites.
+
+    from sphlab.testing import check_kernel
+
+    def test_my_kernel():
+        check_kernel(MyKernel)            # a class (default params) or an instance
+
+Each check raises AssertionError with a message that names the plugin, the property and the
+numbers, and returns None when the plugin passes. The references are independent of the
+plugin's own claims: quadrature of the kernel as the engine evaluates it (through the tensor G
+of :mod:`sphlab.kernels.tensor`), finite differences, exact symmetries, and the engine's
+binding rules (:mod:`sphlab.specialize`: compiled functions must be module-level
+``@numba.njit`` functions, or the engine refuses them).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .errors import PluginError
+from .kernels.tensor import grad_w_g, tensor_arrays, w_g
+from .specialize import _binding
+
+__all__ = ["check_kernel", "check_wall_model", "check_orientation"]
+
+
+def _instance(plugin):
+    return plugin() if isinstance(plugin, type) else plugin
+
+
+def _label(plugin) -> str:
+    cls = plugin if isinstance(plugin, type) else type(plugin)
+    return f"{cls.family or 'plugin'} {cls.name!r} ({cls.__module__}.{cls.__qualname__})"
+
+
+def _require(ok: bool, label: str, what: str) -> None:
+    if not ok:
+        raise AssertionError(f"{label}: {what}")
+
+
+def _compiled(plugin, attr: str, label: str):
+    """The plugin's compiled function ``attr``, checked against the engine's binding rules."""
+    fn = getattr(plugin, attr, None)
+    _require(fn is not None, label, f"has no {attr!r} function")
+    try:
+        _binding(attr, fn)
+    except PluginError as exc:
+        raise AssertionError(f"{label}: {attr}: {exc}") from None
+    return fn
+
+
+# ---------------------------------------------------------------------------------------------
+# Kernels
+
+
+@nb.njit
+def _radial(shape, q):
+    out = np.empty(q.size)
+    for i in range(q.size):
+        out[i] = shape(q[i])
+    return out
+
+
+@nb.njit
+def _field(shape, dshape, sdet, g00, g01, g10, g11, rx, ry):
+    """W and grad W at displacements (rx, ry), as the engine's passes evaluate them."""
+    w, gx, gy = np.empty(rx.size), np.empty(rx.size), np.empty(rx.size)
+    for i in range(rx.size):
+        w[i] = w_g(shape, sdet, rx[i], ry[i], g00, g01, g10, g11)
+        gx[i], gy[i] = grad_w_g(dshape, sdet, rx[i], ry[i], g00, g01, g10, g11)
+    return w, gx, gy
+
+
+def _with_h(kernel, hs):
+    """Copies of ``kernel`` at each smoothing length h (its other parameters kept)."""
+    cls, base = type(kernel), kernel.params.model_dump()
+    if "h" not in base:
+        return [kernel]
+    return [cls(cls.Params(**{**base, "h": float(h)})) for h in hs]
+
+
+def check_kernel(kernel, hs=(0.6, 1.0, 1.7), angles_deg=(0.0, 30.0, 90.0, 137.0),
+                 rtol: float = 1e-4) -> None:
+    """Check a kernel: compiled functions, compact support, normalisation, gradient, symmetry.
+
+    * ``shape`` and ``dshape`` are module-level numba dispatchers (the engine inlines them);
+    * compact support: w(q) = w'(q) = 0 at and beyond q = ``support``, reached continuously;
+    * normalisation: the 2-D integral of W(r) = sigma det(G) w(|G r|), as the engine evaluates
+      it, is 1 to ``rtol`` (quadrature in polar coordinates, see :func:`_normalisation`) at
+      each h in ``hs`` and, if the kernel's axes differ, at each orientation in ``angles_deg``;
+    * ``dshape`` matches central finite differences of ``shape`` on (0, support), and grad W
+      matches finite differences of W in the plane;
+    * W(-r) = W(r) and grad W(-r) = -grad W(r).
+    """
+    k0 = _instance(kernel)
+    label = _label(kernel)
+    shape, dshape = _compiled(k0, "shape", label), _compiled(k0, "dshape", label)
+    s, sigma = float(k0.support), float(k0.sigma)
+    _require(math.isfinite(s) and s > 0, label, f"support must be a positive number, got {s!r}")
+    _require(math.isfinite(sigma) and sigma > 0, label, f"sigma must be positive, got {sigma!r}")
+    w0 = float(shape(0.0))
+    _require(math.isfinite(w0) and w0 > 0, label, f"shape(0) must be positive, got {w0!r}")
+    _check_support(shape, dshape, s, label)
+    _check_dshape(shape, dshape, s, w0, label)
+    for k in _with_h(k0, hs):
+        a, b = (float(v) for v in k.axes())
+        _require(a > 0 and b > 0 and math.isfinite(a * b), label,
+                 f"axes() must be two positive scales, got ({a!r}, {b!r})")
+        for deg in (angles_deg if a != b else (0.0,)):
+            where = f"h = {k.params.h:g}, axes ({a:g}, {b:g}), orientation {deg:g} deg"
+            g = [float(c[0]) for c in tensor_arrays(np.array([math.radians(deg)]), a, b)]
+            _check_plane(shape, dshape, sigma / (a * b), g, s, rtol, f"{label} at {where}")
+
+
+def _check_support(shape, dshape, s, label) -> None:
+    q = s * np.concatenate([np.linspace(1.0, 3.0, 201), [10.0, 1e3]])
+    w, dw = _radial(shape, q), _radial(dshape, q)
+    bad = np.flatnonzero((w != 0) | (dw != 0))
+    if bad.size:
+        i = bad[0]
+        raise AssertionError(f"{label}: compact support: at q = {q[i]:g} >= support {s:g}, "
+                             f"w = {w[i]:g} and dw/dq = {dw[i]:g}; both must be 0")
+    # ... and reached continuously: a jump at the edge is a jump in the force as pairs separate.
+    edge = float(_radial(shape, np.array([s * (1 - 1e-7)]))[0])
+    w0 = float(shape(0.0))
+    _require(abs(edge) <= 1e-6 * w0, label,
+             f"w(q) jumps to 0 at the support: w({s:g} (1 - 1e-7)) = {edge:.3g}, "
+             f"{abs(edge) / w0:.2g} of w(0)")
+
+
+def _check_dshape(shape, dshape, s, w0, label) -> None:
+    # Points off any round-number breakpoint, so no difference straddles a kink by accident.
+    q = s * (np.arange(1, 300) + 0.3183) / 300.0
+    eps = 1e-6 * s
+    fd = (_radial(shape, q + eps) - _radial(shape, q - eps)) / (2 * eps)
+    dw = _radial(dshape, q)
+    err = np.abs(dw - fd)
+    tol = 1e-5 * max(np.max(np.abs(fd)), w0 / s)
+    i = int(np.argmax(err))
+    _require(err[i] <= tol, label,
+             f"dshape(q) disagrees with finite differences of shape at q = {q[i]:.6g}: "
+             f"dshape = {dw[i]:.8g}, (w(q+e) - w(q-e)) / 2e = {fd[i]:.8g} (tolerance {tol:.2g})")
+
+
+def _normalisation(shape, dshape, sdet, g, s, n_radial=96, per_ratio=32) -> float:
+    """The integral of W over the plane in polar coordinates about r = 0: along each direction
+    e, Gauss-Legendre on [0, s / |G e|] (where |G r| reaches the support s), and the periodic
+    midpoint rule in angle, with more angles the thinner the ellipse (its peak narrows as b/a)."""
+    stretch = _stretch(g)
+    n_phi = per_ratio * min(max(int(math.ceil(stretch)), 1), 4000)
+    phi = 2 * np.pi * (np.arange(n_phi) + 0.5) / n_phi
+    ex, ey = np.cos(phi), np.sin(phi)
+    rmax = s / np.hypot(g[0] * ex + g[1] * ey, g[2] * ex + g[3] * ey)
+    x, wt = np.polynomial.legendre.leggauss(n_radial)
+    rho = rmax[:, None] * (x[None, :] + 1) / 2
+    w, _, _ = _field(shape, dshape, sdet, *g, (rho * ex[:, None]).ravel(),
+                     (rho * ey[:, None]).ravel())
+    weights = wt[None, :] * rmax[:, None] / 2 * rho * (2 * np.pi / n_phi)
+    return float(np.sum(w.reshape(rho.shape) * weights))
+
+
+def _stretch(g) -> float:
+    """Ratio of the kernel's long to short axis, from the singular values of G."""
+    sv = np.linalg.svd(np.array([[g[0], g[1]], [g[2], g[3]]]), compute_uv=False)
+    return float(sv[0] / sv[1])
+
+
+def _check_plane(shape, dshape, sdet, g, s, rtol, label) -> None:
+    """Normalisation, 2-D gradient and symmetry of W through one tensor G."""
+    total = _normalisation(shape, dshape, sdet, g, s)
+    _require(abs(total - 1.0) <= rtol, label,
+             f"normalisation: the integral of sigma det(G) w(|G r|) over the plane is "
+             f"{total:.8g}, not 1 (tolerance {rtol:g}); check sigma and the shape")
+    # Points spread over the support (u uniform in the disc |u| < s, r = G^-1 u), and their mirrors.
+    rng = np.random.default_rng(0)
+    q, phi = s * np.sqrt(rng.uniform(1e-4, 1.0, 64)), rng.uniform(0, 2 * np.pi, 64)
+    ginv = np.linalg.inv(np.array([[g[0], g[1]], [g[2], g[3]]]))
+    rx, ry = ginv @ np.array([q * np.cos(phi), q * np.sin(phi)])
+    w, gx, gy = _field(shape, dshape, sdet, *g, rx, ry)
+    wm, gxm, gym = _field(shape, dshape, sdet, *g, -rx, -ry)
+    gscale = max(float(np.max(np.hypot(gx, gy))), 1e-300)
+    _require(np.allclose(wm, w, rtol=1e-12, atol=1e-14 * np.max(np.abs(w))), label,
+             "symmetry: W(-r) differs from W(r)")
+    _require(np.allclose(gxm, -gx, rtol=1e-12, atol=1e-14 * gscale)
+             and np.allclose(gym, -gy, rtol=1e-12, atol=1e-14 * gscale), label,
+             "antisymmetry: grad W(-r) differs from -grad W(r)")
+    eps = 1e-6 * s * np.linalg.svd(ginv, compute_uv=False)[-1]  # 1e-6 of the short semi-axis
+
+    def at(dx, dy):
+        return _field(shape, dshape, sdet, *g, rx + dx, ry + dy)[0]
+
+    fx, fy = (at(eps, 0) - at(-eps, 0)) / (2 * eps), (at(0, eps) - at(0, -eps)) / (2 * eps)
+    err = np.hypot(gx - fx, gy - fy)
+    tol = 1e-5 * gscale
+    i = int(np.argmax(err))
+    _require(err[i] <= tol, label,
+             f"grad W at r = ({rx[i]:.4g}, {ry[i]:.4g}) is ({gx[i]:.6g}, {gy[i]:.6g}), finite "
+             f"differences give ({fx[i]:.6g}, {fy[i]:.6g}) (tolerance {tol:.2g})")
+
+
+# ---------------------------------------------------------------------------------------------
+# Wall models
+
+
+def check_wall_model(wall_model, n: int = 200, seed: int = 0) -> None:
+    """Check a wall model's ``project(cx, cy, nx, ny) -> (px, py)`` on random vectors and normals.
+
+    * ``project`` is a module-level numba dispatcher returning two finite floats;
+    * the wall-normal part is kept, p . n = c . n (it keeps the fluid out of the wall);
+    * the tangential part is not amplified, |p . t| <= |c . t| (a wall adds no drive);
+    * no direction in space is special: project(R c, R n) = R project(c, n) for rotations R.
+    """
+    wm = _instance(wall_model)
+    label = _label(wall_model)
+    project = _compiled(wm, "project", label)
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        cx, cy = rng.normal(size=2) * 10.0 ** rng.uniform(-3, 3)
+        a, turn = rng.uniform(0, 2 * np.pi, 2)
+        nx, ny = math.cos(a), math.sin(a)
+        out = project(cx, cy, nx, ny)
+        _require(len(out) == 2, label, f"project must return (px, py), got {out!r}")
+        px, py = float(out[0]), float(out[1])
+        case = f"project({cx:.4g}, {cy:.4g}, {nx:.4g}, {ny:.4g}) = ({px:.6g}, {py:.6g})"
+        _require(math.isfinite(px) and math.isfinite(py), label, f"{case} is not finite")
+        size = math.hypot(cx, cy)
+        cn, pn = cx * nx + cy * ny, px * nx + py * ny
+        ct, pt = -cx * ny + cy * nx, -px * ny + py * nx
+        _require(abs(pn - cn) <= 1e-12 * size, label,
+                 f"{case}: the wall-normal part changed from {cn:.8g} to {pn:.8g}")
+        _require(abs(pt) <= abs(ct) + 1e-12 * size, label,
+                 f"{case}: the tangential part grew from {ct:.8g} to {pt:.8g}")
+        c, s = math.cos(turn), math.sin(turn)
+        qx, qy = project(c * cx - s * cy, s * cx + c * cy, c * nx - s * ny, s * nx + c * ny)
+        _require(math.hypot(qx - (c * px - s * py), qy - (s * px + c * py)) <= 1e-12 * size,
+                 label, f"{case}: not rotation-equivariant (turned by {turn:.4g} rad, the "
+                        f"result is ({qx:.6g}, {qy:.6g}) instead of the turned one)")
+
+
+# ---------------------------------------------------------------------------------------------
+# Orientation strategies
+
+
+def _small_state(seed: int):
+    """A small Rayleigh channel (no-slip and slip walls) with an elliptic kernel and a random
+    velocity field: the setting an orientation strategy is run in."""
+    from .registry import registry
+    from .state import State
+
+    scene_cls = registry("scene").get("rayleigh")
+    scene = scene_cls(scene_cls.Params(length=8.0, height=8.0))
+    kcls = registry("kernel").get("elliptic")
+    kernel = kcls(kcls.Params(f=0.5))
+    rng = np.random.default_rng(seed)
+    p, nf, domain = scene.build(kernel, rng)
+    p.vx[:nf] = 0.1 * p.y[:nf] + rng.normal(0, 0.05, nf)
+    p.vy[:nf] = rng.normal(0, 0.05, nf)
+    p.vx[nf:] = 1.0 * p.noslip[nf:]
+    return nf, State(p, nf, domain, kernel, registry("viscosity").get("none")(),
+                     registry("wall_model").get("normal_only")(),
+                     registry("orientation").get("fixed")(), scene)
+
+
+def check_orientation(orientation, seed: int = 0, sign_symmetric: bool = True) -> None:
+    """Check an orientation strategy's ``update(state)`` in a small sheared channel.
+
+    * it sets ``theta`` of the fluid particles to finite angles and changes nothing else (not
+      the wall particles' theta, not positions, velocities, densities or masses);
+    * it is deterministic: the same state gives the same angles;
+    * with ``sign_symmetric``, v -> -v gives the same axes mod pi (an ellipse's axis has no
+      sign); pass False for a strategy that is meant to see the flow's sign.
+    """
+    strategy = _instance(orientation)
+    label = _label(orientation)
+    nf, st = _small_state(seed)
+    st.orientation = strategy
+    p = st.p
+    before = {k: v.copy() for k, v in p.arrays().items()}
+    strategy.update(st)
+    theta = p.theta.copy()
+    bad = int(np.count_nonzero(~np.isfinite(theta[:nf])))
+    _require(bad == 0, label, f"update left {bad} fluid angles non-finite")
+    for key, old in before.items():
+        new = p.arrays()[key]
+        changed = new[nf:] if key == "theta" else new
+        ref = old[nf:] if key == "theta" else old
+        _require(np.array_equal(changed, ref), label,
+                 f"update changed {'the wall particles theta' if key == 'theta' else key}")
+    p.theta[:] = before["theta"]
+    strategy.update(st)
+    _require(np.array_equal(p.theta, theta), label, "update is not deterministic")
+    if sign_symmetric:
+        p.theta[:] = before["theta"]
+        p.vx[:], p.vy[:] = -before["vx"], -before["vy"]
+        strategy.update(st)
+        gap = np.abs(np.sin(p.theta[:nf] - theta[:nf]))
+        i = int(np.argmax(gap))
+        _require(gap[i] <= 1e-9, label,
+                 f"v -> -v turns particle {i}'s axis from {theta[i]:.6g} to {p.theta[i]:.6g} rad "
+                 f"(an axis has no sign; pass sign_symmetric=False if that is intended)")
+        p.vx[:], p.vy[:] = before["vx"], before["vy"]

@@ -1,0 +1,51 @@
+# Cost against accuracy: resolution, the number of corrector iterations N and the kernel, in the
+# Rayleigh flow at t = 250, where accuracy is |nu_eff / nu - 1| (the exact answer is 1).
+#
+#   sphlab study studies/speed_accuracy.yaml --out results/speed_accuracy
+#
+# 12 runs of the circular kernel: about 3 minutes on 2 idle cores (dx = 0.5 has 4 times the particles
+# and twice the steps of dx = 1).
+# Resolution: the particle spacing dx, with the smoothing length h = dx (the paper's h / dx = 1)
+# and the time step in proportion (dt = 0.25 dx: the same CFL number U dt / dx); lengths stay in
+# units of the paper's h, so the physical problem (channel height, nu) does not change.
+name: speed_accuracy
+description: >
+  Cost (wall time, particle-steps per second) against the error of the effective viscosity in the
+  Rayleigh flow, over resolution dx (h = dx, dt = 0.25 dx), corrector iterations N and kernel.
+
+base: configs/rayleigh.yaml
+set:
+  run.snapshots: 0
+  run.figures: false
+
+cases:
+  - name: m4
+    zip:
+      scene.dx: [1.0, 0.75, 0.5]
+      kernel.h: [1.0, 0.75, 0.5]
+      scheme.dt: [0.25, 0.1875, 0.125]
+    grid:
+      scheme.iterations: [1, 2, 4, 8]
+
+  # ============================================================================================
+  # ELLIPTIC KERNEL ROWS: commented out until the elliptic kernel (issue 4) is merged.
+  # Uncomment this block (remove one leading '# ' from each line) to add them.
+  # ============================================================================================
+  # - name: elliptic
+  #   set:
+  #     kernel.name: elliptic
+  #     viscosity: {name: transformed, nu: 0.15}
+  #   zip:
+  #     scene.dx: [1.0, 0.75, 0.5]
+  #     kernel.h: [1.0, 0.75, 0.5]
+  #     scheme.dt: [0.25, 0.1875, 0.125]
+  #   grid:
+  #     kernel.f: [0.3, 0.6]
+  #     scheme.iterations: [1, 4]
+  # ============================================================================================
+
+metrics: [nu_eff_ratio, nu_delta_ratio, particle_steps_per_s, n_particles, n_steps]
+figures:
+  speed_accuracy: {cost: wall_time_s, metric: nu_eff_ratio, target: 1.0}
+  nu_eff_vs_f: {x: scene.dx, missing_x: 1.0}
+  stability_map: {x: scene.dx, y: scheme.iterations}

@@ -1,0 +1,229 @@
+"""Running studies: resuming, failures, dying workers, a killed study, local against dask.
+
+The runs are tiny Rayleigh flows (72 fluid particles, 8 steps). The ``warm`` fixture compiles
+the numba loops once, so that the workers (fresh processes) load them from numba's cache.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from sphlab import config, registry
+from sphlab.cli import main
+from sphlab.registry import Registry
+from sphlab.scenes.rayleigh import Rayleigh
+from sphlab.study.runner import run_study
+from sphlab.study.store import TMP_MARK, Store
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = {"scene.length": 6, "scene.height": 12, "run.t_end": 2, "scheme.relax_steps": 5,
+        "run.snapshots": 0, "run.figures": False, "scene.fit_from": 0.5, "run.sample_every": 0.5}
+TIMING = ["wall_time_s", "compile_time_s", "particle_steps_per_s"]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def warm():
+    from sphlab.run import simulate
+
+    cfg = config.load_config(ROOT / "configs/rayleigh.yaml", [f"{k}={v}" for k, v in TINY.items()])
+    simulate(cfg)
+
+
+def write_study(tmp_path, body: str, name="t", **extra_set) -> Path:
+    sets = {**TINY, **extra_set}
+    text = (f"name: {name}\nbase: {ROOT}/configs/rayleigh.yaml\nfigures: {{}}\n"
+            f"set: {json.dumps(sets)}\n" + textwrap.dedent(body))
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(text)
+    return path
+
+
+def metrics_mtimes(out: Path) -> dict:
+    return {p.parent.name: p.stat().st_mtime_ns for p in (out / "runs").glob("*/metrics.json")}
+
+
+def test_rerun_runs_nothing_and_a_deleted_metrics_file_reruns_that_run_only(tmp_path):
+    study = write_study(tmp_path, "grid: {scheme.iterations: [1, 2, 3]}\nseeds: [0, 1]\n")
+    out = tmp_path / "out"
+    first = run_study(study, out, workers=2, progress=False)
+    assert (first.runs, first.already, first.counts["ok"]) == (6, 0, 6)
+    before = metrics_mtimes(out)
+    assert len(before) == 6
+
+    again = run_study(study, out, workers=2, progress=False)
+    assert again.already == 6 and sum(again.counts.values()) == 0
+    assert metrics_mtimes(out) == before
+
+    victim = sorted(before)[2]
+    (out / "runs" / victim / "metrics.json").unlink()  # an interrupted run: files, no metrics
+    third = run_study(study, out, workers=2, progress=False)
+    assert third.already == 5 and sum(third.counts.values()) == 1
+    after = metrics_mtimes(out)
+    assert {k for k in after if after[k] != before[k]} == {victim}
+
+    df = pd.read_csv(out / "results.csv")
+    assert len(df) == 6 and set(df["status"]) == {"ok"}
+    assert {"scheme.iterations", "seed", "nu_eff_ratio", "status", "reason", *TIMING} <= set(df.columns)
+    assert sorted(zip(df["scheme.iterations"], df["seed"])) == [(n, s) for n in (1, 2, 3) for s in (0, 1)]
+
+
+class BrokenRayleigh(Rayleigh):
+    name = "broken_rayleigh"
+    description = "a scene whose build raises (test only)"
+
+    def build(self, kernel, rng):
+        raise RuntimeError("boom in build")
+
+
+class DyingRayleigh(Rayleigh):
+    name = "dying_rayleigh"
+    description = "a scene that kills its own process (test only)"
+
+    def build(self, kernel, rng):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+def _with_broken_scenes() -> dict:
+    """The real plugins plus the two broken scenes."""
+    real = registry.registries()
+    regs = {fam: Registry(fam, reg.group, dict(reg.entries)) for fam, reg in real.items()}
+    for cls in (BrokenRayleigh, DyingRayleigh):
+        if cls.name not in regs["scene"].entries:
+            regs["scene"].add(cls, "tests")
+    return regs
+
+
+def faulty_worker(config_dict, run_dir):
+    """What a worker runs per run, in a worker that knows the broken scenes (they are no entry
+    points, so a fresh worker process would not find them)."""
+    from sphlab.study.executors import execute
+
+    if "broken_rayleigh" not in registry.registries()["scene"].entries:
+        registry._REGISTRIES = _with_broken_scenes()
+        config.config_model.cache_clear()
+    return execute(config_dict, run_dir)
+
+
+@pytest.fixture
+def broken_scenes(monkeypatch):
+    config.config_model.cache_clear()
+    monkeypatch.setattr(registry, "_REGISTRIES", _with_broken_scenes())
+    yield
+    config.config_model.cache_clear()
+
+
+def test_a_raising_run_and_a_dying_worker_are_recorded_failed_and_the_study_goes_on(
+        tmp_path, broken_scenes):
+    study = write_study(tmp_path, """
+        cases:
+          - name: good
+            seeds: [0, 1, 2]
+          - name: raises
+            set: {scene.name: broken_rayleigh}
+          - name: dies
+            set: {scene.name: dying_rayleigh}
+          - name: after
+            seeds: [5, 6]
+    """)
+    out = tmp_path / "out"
+    res = run_study(study, out, workers=2, progress=False, target=faulty_worker)
+    assert res.counts == {"ok": 5, "unstable": 0, "failed": 2}
+    df = pd.read_csv(out / "results.csv").set_index("case")
+    assert (df.loc[["good", "after"], "status"] == "ok").all()
+    assert df.loc["raises", "status"] == "failed"
+    assert df.loc["raises", "reason"] == "RuntimeError: boom in build"
+    assert "boom in build" in (out / "runs" / df.loc["raises", "run_id"] / "traceback.txt").read_text()
+    assert df.loc["dies", "status"] == "failed" and "process" in df.loc["dies", "reason"]
+    assert not [p for p in (out / "runs").iterdir() if TMP_MARK in p.name]
+    # failed runs are results too: a rerun runs nothing
+    assert run_study(study, out, workers=2, progress=False, target=faulty_worker).already == 7
+
+
+def test_a_study_killed_mid_way_loses_nothing_and_duplicates_nothing(tmp_path):
+    # 8 runs of 160 steps on 2 workers: when the first is done, six have not started
+    study = write_study(tmp_path, "grid: {scheme.iterations: [1, 2, 3, 4]}\nseeds: [0, 1]\n",
+                        **{"run.t_end": 40, "scene.length": 10, "scene.height": 20,
+                           "run.sample_every": 10})
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "sphlab.cli", "study", str(study), "--out",
+                             str(out), "--workers", "2", "--no-progress"], cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not metrics_mtimes(out) and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.005)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    time.sleep(0.3)  # the workers die with the study (a run may finish in those milliseconds)
+    done = metrics_mtimes(out)
+    assert 1 <= len(done) < 8, "the kill should land mid-way"
+    time.sleep(1.0)
+    assert metrics_mtimes(out) == done, "a worker outlived the killed study"
+
+    res = run_study(study, out, workers=2, progress=False)
+    assert res.already == len(done) and sum(res.counts.values()) == 8 - len(done)
+    after = metrics_mtimes(out)
+    assert len(after) == 8 and all(after[k] == v for k, v in done.items())
+    assert sorted(p.name for p in (out / "runs").iterdir()) == sorted(after)  # no leftovers
+    df = pd.read_csv(out / "results.csv")
+    assert len(df) == 8 and df["run_id"].is_unique and set(df["status"]) == {"ok"}
+
+
+def test_local_and_dask_executors_give_the_same_table(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    study = write_study(tmp_path, "grid: {scheme.iterations: [1, 3]}\nseeds: [0, 1]\n")
+    run_study(study, tmp_path / "local", executor="local", workers=2, progress=False)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        res = run_study(study, tmp_path / "dask", executor="dask",
+                        scheduler=cluster.scheduler_address, progress=False)
+    assert res.counts["ok"] == 4
+    local = pd.read_csv(tmp_path / "local" / "results.csv").drop(columns=TIMING)
+    dask = pd.read_csv(tmp_path / "dask" / "results.csv").drop(columns=TIMING)
+    assert "nu_eff_ratio" in local.columns and local["nu_eff_ratio"].notna().all()
+    pd.testing.assert_frame_equal(local, dask, check_exact=True)
+
+
+def test_report_is_rebuilt_from_the_stored_results_alone(tmp_path, capsys):
+    study = write_study(tmp_path, "grid: {scheme.iterations: [1, 2]}\n")
+    text = study.read_text().replace("figures: {}", "figures: [nu_eff_vs_f, profiles]")
+    study.write_text(text)
+    out = tmp_path / "out"
+    run_study(study, out, workers=2, progress=False)
+    table = (out / "results.csv").read_text()
+    report = (out / "report.md").read_text()
+    figures = sorted(p.name for p in (out / "figures").iterdir())
+    assert {"nu_eff_vs_f.png", "fig12_delta_t.png", "fig13_delta_f.png"} <= set(figures)
+    study.unlink()  # nothing but the results directory is left
+    for p in [out / "results.csv", out / "report.md", *(out / "figures").iterdir()]:
+        p.unlink()
+    assert main(["report", str(out)]) == 0
+    assert (out / "results.csv").read_text() == table
+    assert (out / "report.md").read_text() == report
+    assert sorted(p.name for p in (out / "figures").iterdir()) == figures
+    assert "## Effective viscosity nu_eff / nu against kernel.f" in report
+
+
+def test_report_of_a_directory_that_is_no_study_is_a_user_error(tmp_path, capsys):
+    assert main(["report", str(tmp_path)]) == 2
+    assert "not a study directory" in capsys.readouterr().err
+
+
+def test_two_studies_in_one_directory_at_once_are_refused(tmp_path):
+    from sphlab.errors import UserError
+
+    store = Store(tmp_path)
+    with store.lock():
+        with pytest.raises(UserError, match="another study is running"):
+            with Store(tmp_path).lock():
+                pass
