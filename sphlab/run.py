@@ -159,6 +159,11 @@ def _advance(cfg, scheme, st, plan, res, timing, progress) -> None:
     scheme.prepare(st)
     monitor = StabilityMonitor(cfg.run.monitor, U, scheme.rho0)
     relax = getattr(scheme.params, "relax_steps", 0)
+    # Relax with the kernel axes the flow will give them: otherwise an orientation strategy
+    # turns every axis at once at t = 0, and the relaxed density no longer holds.
+    st.scene.initial_velocity(st.p, st.nf)
+    st.orientation.initialize(st)
+    st.update_tensor()
     timing["compile"] += _timed_first_steps(lambda: scheme.relax(st, 1), min(relax, 2))
     scheme.relax(st, max(relax - 2, 0))
     st.scene.initial_velocity(st.p, st.nf)

@@ -18,3 +18,7 @@ class Orientation(Plugin):
     def update(self, state) -> None:
         """Set ``state.p.theta[:state.nf]`` for the step about to be taken."""
         raise NotImplementedError
+
+    def initialize(self, state) -> None:
+        """Set the axes from the initial flow before the relaxation (default: one update)."""
+        self.update(state)

@@ -25,7 +25,7 @@ from ..kernels.m4 import m4_shape
 from ..particles import WALL
 from ..space import min_image
 from . import Orientation
-from .velocity import RestParams, set_axis
+from .velocity import RestParams, TurnLimited, set_axis
 
 
 @nb.njit(cache=True, parallel=True)
@@ -59,7 +59,7 @@ class MeanFlowParams(RestParams):
     rest_speed: float = Field(0.1, gt=0, description="mean speed (in U) below which the axis rests")
 
 
-class MeanFlowOrientation(Orientation):
+class MeanFlowOrientation(TurnLimited, Orientation):
     """Major axis along the kernel-weighted neighbourhood velocity, blended with the rest direction.
 
     At rest (the Rayleigh fluid before the plate starts) the mean velocity is 0 and the axis

@@ -39,7 +39,7 @@ from ..kernels.m4 import m4_dshape
 from ..particles import WALL
 from ..space import min_image
 from . import Orientation
-from .velocity import RestParams, set_axis
+from .velocity import RestParams, TurnLimited, set_axis
 
 
 @nb.njit(cache=True, inline="always")
@@ -110,7 +110,7 @@ class ShearParams(RestParams):
     rest_rate: float = Field(0.1, gt=0, description="h |grad v| (in U) below which the axis rests")
 
 
-class ShearOrientation(Orientation):
+class ShearOrientation(TurnLimited, Orientation):
     """Major axis from the local velocity gradient (``slip``: the streamwise direction of shear).
 
     At rest (L = 0: the Rayleigh fluid before the plate starts, or any uniform flow) the axis

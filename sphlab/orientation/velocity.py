@@ -79,6 +79,18 @@ class RestParams(Params):
         return False, math.radians(self.rest_angle_deg), turn
 
 
+class TurnLimited:
+    """For strategies with ``max_turn_deg``: the initial alignment is not turn-limited."""
+
+    def initialize(self, state) -> None:
+        limited = self.params
+        self.params = limited.model_copy(update={"max_turn_deg": None})
+        try:
+            self.update(state)
+        finally:
+            self.params = limited
+
+
 class VelocityParams(RestParams):
     # Speeds below ~0.1 U count as rest: above the corrector's velocity noise once elliptic axes
     # follow it (~0.03 U in the Rayleigh run at f = 0.6), which at 0.01 or 0.05 keeps turning
@@ -86,7 +98,7 @@ class VelocityParams(RestParams):
     rest_speed: float = Field(0.1, gt=0, description="speed (in U) below which the axis rests")
 
 
-class VelocityOrientation(Orientation):
+class VelocityOrientation(TurnLimited, Orientation):
     """Major axis along the particle's own velocity v(t), blended with the rest direction.
 
     At rest (v = 0, e.g. the Rayleigh fluid before the plate starts) the axis keeps its

@@ -128,8 +128,9 @@ class Annulus(Scene):
         return centers, mean
 
     def escaped(self, st) -> int:
-        r = np.hypot(st.p.x[: st.nf], st.p.y[: st.nf])
-        return int(np.count_nonzero((r < self.params.r_in) | (r > self.params.r_out)))
+        """Fluid particles past the first wall-particle ring (half a spacing beyond a wall)."""
+        r, half = np.hypot(st.p.x[: st.nf], st.p.y[: st.nf]), 0.5 * self._dr()[1]
+        return int(np.count_nonzero((r < self.params.r_in - half) | (r > self.params.r_out + half)))
 
     def measure(self, samples, nu):
         prm = self.params

@@ -90,5 +90,7 @@ class ChannelScene(Scene):
         return centers, mean
 
     def escaped(self, st) -> int:
-        y = st.p.y[: st.nf]
-        return int(np.count_nonzero((y < 0.0) | (y > self.params.height)))
+        """Fluid particles past the first wall-particle row (half a spacing beyond the wall
+        surface): a flattened kernel lets the first fluid layer graze the surface itself."""
+        y, half = st.p.y[: st.nf], 0.5 * self._grid()[3]
+        return int(np.count_nonzero((y < -half) | (y > self.params.height + half)))
