@@ -192,6 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a key of every run's config (repeatable)")
     s.add_argument("--no-progress", action="store_true")
+    s.add_argument("--force", action="store_true",
+                   help="run in DIR even if it holds another study's (or a run's) results: "
+                        "their runs stay, study.json, results.csv and report.md are replaced")
     s.set_defaults(func=_cmd_study)
 
     s = sub.add_parser("report", help="rebuild a study's report and figures from its results")

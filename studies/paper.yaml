@@ -3,10 +3,7 @@
 #
 #   sphlab study studies/paper.yaml --out results/paper
 #
-# Circular kernel (M4) rows: about 3 minutes on 2 cores (estimated from runs of each case at a
-# tenth and a twenty-fifth of its duration: uniform flow 33 s per wall model, parabolic flow
-# 135 s, Rayleigh flow 8 s per seed, annulus 57 s).
-# With the elliptic block below uncommented: about 15 to 20 minutes on 2 cores more.
+# The time it takes on 2 cores is in the README (measured, not estimated).
 name: paper
 description: >
   Fukunishi et al. 2019, Sec. 3: uniform and parabolic inviscid flow between slip plates, the
@@ -38,37 +35,64 @@ cases:
   - name: annulus
     base: configs/annulus.yaml
 
-  # ============================================================================================
-  # ELLIPTIC KERNEL ROWS: commented out until the elliptic kernel (issue 4) is merged.
-  # Uncomment this block (remove one leading '# ' from each line) to add them.
-  # ============================================================================================
-  # # Fig. 10: the parabolic flow with the elliptic kernel of f = 0.5, axes along the flow.
-  # - name: parabolic_elliptic
-  #   base: configs/parabolic_channel.yaml
-  #   set:
-  #     kernel: {name: elliptic, f: 0.5}
-  #     orientation: {name: fixed, angle_deg: 0}
-  #
-  # # Fig. 12-13: the f sweep of the Rayleigh flow, transformed viscosity (Eq. 8-9), for each
-  # # orientation strategy (the paper aligns the major axis with the local mean flow).
-  # - name: rayleigh_f
-  #   base: configs/rayleigh.yaml
-  #   set:
-  #     kernel.name: elliptic
-  #     viscosity: {name: transformed, nu: 0.15}
-  #   grid:
-  #     kernel.f: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8]
-  #     orientation.name: [fixed, velocity, mean_flow, scene, shear]
-  #
-  # # Fig. 15: the annulus with the elliptic kernel of f = 0.6, for each orientation strategy
-  # # that can follow a curved flow.
-  # - name: annulus_elliptic
-  #   base: configs/annulus.yaml
-  #   set:
-  #     kernel: {name: elliptic, f: 0.6}
-  #   grid:
-  #     orientation.name: [mean_flow, velocity, scene, shear]
-  # ============================================================================================
+  # Fig. 10: the parabolic flow with the elliptic kernel of f = 0.5, axes along the flow, at the
+  # paper's h = spacing and at h = 1.3 spacings.
+  - name: parabolic_elliptic
+    base: configs/parabolic_channel_elliptic.yaml
+    grid:
+      kernel.h: [1.0, 1.3]
+
+  # Fig. 12-13: the f sweep of the Rayleigh flow with the transformed viscosity (Eq. 8-9), for
+  # each orientation strategy at h = spacing, and for the fixed and mean-flow axes at h = 1.3
+  # spacings (where the minor axis still reaches the next particle layer at f = 0.6).
+  - name: rayleigh_f
+    base: configs/rayleigh_elliptic.yaml
+    grid:
+      kernel.f: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+      orientation.name: [fixed, velocity, mean_flow, scene, shear]
+  - name: rayleigh_f_h13
+    base: configs/rayleigh_elliptic.yaml
+    set:
+      kernel.h: 1.3
+    grid:
+      kernel.f: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+      orientation.name: [fixed, mean_flow]
+
+  # Fig. 15: the annulus with the elliptic kernel of f = 0.6, for each strategy that can follow
+  # a curved flow (scene: the analytic azimuthal direction, an upper bound), and the circular
+  # kernel at h = 1.3 for the comparison at that resolution.
+  - name: annulus_elliptic
+    base: configs/annulus_elliptic.yaml
+    grid:
+      orientation.name: [mean_flow, velocity, scene, shear]
+  - name: annulus_h13
+    base: configs/annulus_elliptic.yaml
+    set:
+      kernel.h: 1.3
+    grid:
+      kernel.f: [0.0, 0.6]
+      orientation.name: [mean_flow, scene]
+
+  # The best Rayleigh combinations above, over five seeds of the initial jitter.
+  - name: rayleigh_best
+    base: configs/rayleigh_elliptic.yaml
+    set:
+      kernel.h: 1.3
+    grid:
+      orientation.name: [fixed, mean_flow]
+    seeds: [0, 1, 2, 3, 4]
+
+  # The baseline scheme (issue 8): weakly compressible SPH on the Rayleigh flow, with the
+  # circular kernel and with the best elliptic kernel, and on the parabolic channel.
+  - name: rayleigh_wcsph
+    base: configs/rayleigh_wcsph.yaml
+    set:
+      viscosity.name: transformed   # Morris for the circular kernel
+    zip:                            # the CFL bound takes the kernel's short axis
+      kernel: [{name: m4}, {name: elliptic, f: 0.6, h: 1.3}]
+      scheme.dt: [0.02, 0.015]
+  - name: parabolic_wcsph
+    base: configs/parabolic_channel_wcsph.yaml
 
 metrics: [nu_eff_ratio, nu_eff_ratio_fixed_offset, nu_delta_ratio, nu_num, velocity_retention,
           psi6_final, density_error_final]

@@ -10,7 +10,9 @@ held is recorded as failed, and a fresh process takes its place.
 loopback). The workers must see the results directory (a shared filesystem), since each run is
 written where it is executed.
 
-A run that raises, fails or turns unstable is a result: it never stops the study.
+A run that raises, fails or turns unstable is a result: it never stops the study. An interrupted
+study (SIGINT, SIGTERM: see runner._stop_on_signals) kills its local workers at once and removes
+what they were writing; their runs are not results, so the next start runs them again.
 """
 
 from __future__ import annotations
@@ -105,10 +107,15 @@ def execute(config: dict, run_dir: str) -> dict:
     return _summary(metrics)
 
 
+def _discard_partial(job: Job) -> None:
+    """Remove what a dead worker was writing for ``job`` (never the published run)."""
+    for tmp in job.dir.parent.glob(f".{job.dir.name}{TMP_MARK}*"):
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def _record(job: Job, reason: str, tb: str = "", died: bool = False) -> dict:
-    if died:  # what the dead process was writing
-        for tmp in job.dir.parent.glob(f".{job.dir.name}{TMP_MARK}*"):
-            shutil.rmtree(tmp, ignore_errors=True)
+    if died:
+        _discard_partial(job)
     return _summary(write_failure(job.dir, job.config, reason, tb))
 
 
@@ -117,7 +124,8 @@ def _record(job: Job, reason: str, tb: str = "", died: bool = False) -> dict:
 
 
 def _init_worker(study_pid: int) -> None:
-    """Die with the study: an orphaned run would race the restarted study for the same run.
+    """Die with the study: an orphaned run would race the restarted study for the same run;
+    and leave stopping to the study (SIGINT, SIGTERM ignored, see below).
 
     The parent is the forkserver (which dies with the study, see _forkserver.py) or the study.
     """
@@ -132,6 +140,12 @@ def _init_worker(study_pid: int) -> None:
         os._exit(1)
     except PermissionError:
         pass
+    # A stop reaches every process (Ctrl-C the process group, a batch system each process):
+    # the study alone decides and kills its workers itself (LocalExecutor.run). A worker that
+    # died of the signal first would be taken for a crashed run, and its run recorded failed.
+    # Killing a worker on its own takes SIGKILL, which records its run failed.
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
 
 
 def default_workers() -> int:
@@ -151,6 +165,24 @@ def _context():
     ctx = mp.get_context("forkserver")
     ctx.set_forkserver_preload(["sphlab.study._forkserver"])
     return ctx
+
+
+def _kill_workers(lanes: list) -> None:
+    """SIGKILL every worker of these pools and wait for them: shutdown() alone would let each
+    finish its run (and the interpreter's exit waits for that), long after the user said stop.
+    (The pool's processes are its private ``_processes``; Python 3.14 adds kill_workers().)"""
+    procs = [p for pool in lanes if pool is not None
+             for p in list((getattr(pool, "_processes", None) or {}).values())]
+    for p in procs:
+        try:
+            p.kill()
+        except (OSError, ValueError):  # gone already, or never started
+            pass
+    for p in procs:
+        try:
+            p.join(5.0)
+        except (OSError, ValueError, AssertionError):
+            pass
 
 
 class LocalExecutor:
@@ -186,9 +218,13 @@ class LocalExecutor:
                     on_done(job, self._outcome(fut, job, lanes, lane))
             clean = True
         finally:
+            if not clean:  # interrupted: stop now, not after the runs in flight
+                _kill_workers(lanes)
+                for _, job in running.values():
+                    _discard_partial(job)
             for pool in lanes:
                 if pool is not None:
-                    pool.shutdown(wait=clean, cancel_futures=True)
+                    pool.shutdown(wait=True, cancel_futures=True)
 
     def _outcome(self, fut, job: Job, lanes: list, lane: int) -> dict:
         try:

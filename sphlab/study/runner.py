@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import signal
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -25,6 +28,44 @@ class Outcome:
     counts: dict = field(default_factory=dict)  # status -> number among the runs executed now
     seconds: float = 0.0
     table: dict = field(default_factory=dict)  # status -> number of points in results.csv
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped a study: both the same way (``sphlab study`` exits 128 + signum)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+@contextmanager
+def _stop_on_signals():
+    """While a study runs, SIGINT and SIGTERM raise Interrupted in the main thread, once.
+
+    Python's default for SIGTERM is to die on the spot, skipping the cleanup (kill the workers,
+    remove what they were writing, write the table); and a second signal must not cut that
+    cleanup short, so the first one ignores the next until the study is out. A signal that
+    someone else handles or ignores (a shell ignores SIGINT in a background job) is left alone.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    defaults = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: signal.SIG_DFL}
+    old = {sig: signal.getsignal(sig) for sig in defaults}
+    ours = [sig for sig in defaults if old[sig] is defaults[sig]]
+
+    def stop(signum, frame):
+        for sig in ours:
+            signal.signal(sig, signal.SIG_IGN)
+        raise Interrupted(signum)
+
+    for sig in ours:
+        signal.signal(sig, stop)
+    try:
+        yield
+    finally:
+        for sig in ours:
+            signal.signal(sig, old[sig])
 
 
 def manifest_of(study, study_path, runs, cli_set, command: str) -> dict:
@@ -61,9 +102,16 @@ class _Progress:
 
 
 def run_study(study_path, out=None, executor=None, workers=None, scheduler=None, cli_set=(),
-              progress=True, command="", target=None) -> Outcome:
+              progress=True, command="", target=None, force=False) -> Outcome:
     """Run what is missing of a study into ``out``; ``target`` replaces the function a worker
     calls per run (tests use it to plant faults in the workers).
+
+    ``out`` must be new, empty, or this study's (by name: Store.claim); ``force`` runs it in a
+    directory that holds another study's results (their runs stay, and are reused where the
+    configs match; study.json, results.csv and report.md become this study's).
+    Interrupted (SIGINT, SIGTERM), it keeps every finished run, discards those in flight,
+    writes results.csv (not the report: that is for a finished study, or ``sphlab report``)
+    and raises Interrupted.
 
     The local executor's workers start from a forkserver, which imports the calling script's
     main module again: a script that calls this needs the ``if __name__ == "__main__":`` guard.
@@ -76,7 +124,9 @@ def run_study(study_path, out=None, executor=None, workers=None, scheduler=None,
     store = Store(out)
     ex = make_executor(executor or study.executor.name, workers or study.executor.workers,
                        scheduler or study.executor.scheduler, target or execute)
-    with store.lock():
+    store.claim(study.name, force)  # before lock(), which would leave a .lock in a foreign directory
+    with _stop_on_signals(), store.lock():
+        store.claim(study.name, force)  # again with the lock: no other study can be writing now
         store.clean_stale()
         manifest = manifest_of(study, study_path, runs, cli_set, command)
         store.write_manifest(manifest)
@@ -87,13 +137,24 @@ def run_study(study_path, out=None, executor=None, workers=None, scheduler=None,
               f"{len(unique) - len(jobs)} done already, {len(jobs)} to run ({ex.describe()}); "
               f"results in {out}", file=sys.stderr)
         bar = _Progress(study.name, len(jobs), progress)
+        stopped = None
         try:
             if jobs:
                 ex.run(jobs, bar)
+        except KeyboardInterrupt as exc:
+            stopped = exc
+            raise
         finally:
             bar.close()
             df = store.write_results(manifest)
-            write_report(store, manifest, df)
+            if stopped is None:
+                write_report(store, manifest, df)
+            else:
+                done = sum(store.is_complete(rid) for rid in unique)
+                print(f"study {study.name}: interrupted ({stopped or 'SIGINT'}): {done} of "
+                      f"{len(unique)} runs done, kept in {out}; the same command resumes it",
+                      file=sys.stderr)
+                stopped.told = True  # for study_main: said already
     table = df["status"].value_counts().to_dict() if not df.empty else {}
     return Outcome(out, len(runs), len(unique), len(unique) - len(jobs), bar.counts,
                    time.perf_counter() - t0, table)

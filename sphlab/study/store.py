@@ -7,6 +7,9 @@
     DIR/results.csv         one row per point, rebuilt from the run directories
     DIR/.lock               held while a study runs in DIR
 
+A directory belongs to the study named in its study.json: another study (another name) is
+refused there unless forced, so that two studies' tables never mix (see Store.claim).
+
 A run is complete if and only if runs/<id>/metrics.json exists (it is written last, and the
 directory only gets its name once everything is in it), so an interrupted run is never taken
 for a finished one, and a finished one is never run again.
@@ -87,6 +90,35 @@ class Store:
             yield
         finally:
             os.close(fd)
+
+    def claim(self, name: str, force: bool = False) -> None:
+        """UserError unless DIR is new, empty (but for .lock) or holds study ``name``'s results.
+
+        Studies are told apart by name, not by their points or definition: resuming a study, or
+        extending it with new cases or values, must reuse its directory and its finished runs.
+        """
+        if force or not self.root.is_dir():
+            return
+        hint = f"choose another directory, or pass --force to run study '{name}' there"
+        path = self.root / "study.json"
+        if path.is_file():
+            try:
+                other = json.loads(path.read_text(encoding="utf-8")).get("name")
+            except (OSError, UnicodeDecodeError, ValueError, AttributeError):
+                raise UserError(f"{self.root}: holds a study.json that cannot be read; {hint}") from None
+            if other != name:
+                raise UserError(f"{self.root}: holds the results of another study, {other!r} "
+                                f"(its study.json); {hint}")
+            return
+        if (self.root / "config.yaml").exists() or (self.root / "metrics.json").exists():
+            raise UserError(f"{self.root}: holds a single run's results (config.yaml), "
+                            f"not a study's; {hint}")
+        try:
+            entries = [p.name for p in self.root.iterdir() if p.name != ".lock"]
+        except OSError:  # unreadable: lock() says why
+            return
+        if entries:
+            raise UserError(f"{self.root}: is not empty and holds no study (no study.json); {hint}")
 
     def clean_stale(self) -> int:
         """Remove half-written runs of an earlier, interrupted study (call with the lock held)."""
