@@ -27,22 +27,27 @@ cases:
     grid:
       scheme.iterations: [1, 2, 4, 8]
 
-  # ============================================================================================
-  # ELLIPTIC KERNEL ROWS: commented out until the elliptic kernel (issue 4) is merged.
-  # Uncomment this block (remove one leading '# ' from each line) to add them.
-  # ============================================================================================
-  # - name: elliptic
-  #   set:
-  #     kernel.name: elliptic
-  #     viscosity: {name: transformed, nu: 0.15}
-  #   zip:
-  #     scene.dx: [1.0, 0.75, 0.5]
-  #     kernel.h: [1.0, 0.75, 0.5]
-  #     scheme.dt: [0.25, 0.1875, 0.125]
-  #   grid:
-  #     kernel.f: [0.3, 0.6]
-  #     scheme.iterations: [1, 4]
-  # ============================================================================================
+  # The elliptic kernel at h = 1.3 dx, where its minor axis still reaches the next layer.
+  - name: elliptic
+    set:
+      kernel.name: elliptic
+      viscosity: {name: transformed, nu: 0.15}
+    zip:
+      scene.dx: [1.0, 0.75, 0.5]
+      kernel.h: [1.3, 0.975, 0.65]
+      scheme.dt: [0.25, 0.1875, 0.125]
+    grid:
+      kernel.f: [0.3, 0.6]
+      scheme.iterations: [1, 4]
+
+  # The baseline scheme (issue 8): weakly compressible SPH, circular and best elliptic kernel.
+  - name: wcsph
+    base: configs/rayleigh_wcsph.yaml
+    set:
+      viscosity.name: transformed   # Morris for the circular kernel
+    zip:                            # the CFL bound takes the kernel's short axis
+      kernel: [{name: m4}, {name: elliptic, f: 0.6, h: 1.3}]
+      scheme.dt: [0.02, 0.015]
 
 metrics: [nu_eff_ratio, nu_delta_ratio, particle_steps_per_s, n_particles, n_steps]
 figures:

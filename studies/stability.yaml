@@ -29,27 +29,22 @@ cases:
       scheme.iterations: [1, 2, 4, 8]
       scheme.correction: [0.4, 0.8, 1.6, 3.2, 6.4]
 
-  # ============================================================================================
-  # ELLIPTIC KERNEL ROWS: commented out until the elliptic kernel (issue 4) is merged.
-  # Uncomment this block (remove one leading '# ' from each line) to add them.
-  # ============================================================================================
-  # # f against dt, and f against C, axes fixed along the flow (the Rayleigh flow runs along x).
-  # - name: f_dt
-  #   set:
-  #     kernel.name: elliptic
-  #     viscosity: {name: transformed, nu: 0.15}
-  #   grid:
-  #     kernel.f: [0.0, 0.2, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85]
-  #     scheme.dt: [0.1, 0.25, 0.5]
-  #
-  # - name: f_C
-  #   set:
-  #     kernel.name: elliptic
-  #     viscosity: {name: transformed, nu: 0.15}
-  #   grid:
-  #     kernel.f: [0.0, 0.2, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85]
-  #     scheme.correction: [0.8, 1.6, 3.2]
-  # ============================================================================================
+  # f against dt, and f against C, axes fixed along the flow (the Rayleigh flow runs along x).
+  - name: f_dt
+    set:
+      kernel.name: elliptic
+      viscosity: {name: transformed, nu: 0.15}
+    grid:
+      kernel.f: [0.0, 0.2, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85]
+      scheme.dt: [0.1, 0.25, 0.5]
+  
+  - name: f_C
+    set:
+      kernel.name: elliptic
+      viscosity: {name: transformed, nu: 0.15}
+    grid:
+      kernel.f: [0.0, 0.2, 0.4, 0.5, 0.6, 0.7, 0.75, 0.8, 0.85]
+      scheme.correction: [0.8, 1.6, 3.2]
 
 metrics: [nu_eff_ratio, nu_delta_ratio, noise_final, density_error_final, psi6_final]
 figures:

@@ -171,35 +171,20 @@ def test_shipped_studies_validate(name):
     assert len({r.point.label() for r in runs}) == len(runs)  # no two points alike
 
 
-def uncomment_elliptic_block(text: str) -> str:
-    """The paper study's elliptic rows, as a user would uncomment them: one '# ' off each line
-    between the banner under 'ELLIPTIC KERNEL ROWS' and the closing '# ====' line."""
-    lines = text.splitlines()
-    rules = [i for i, line in enumerate(lines) if line.strip().startswith("# ====")]
-    head = next(i for i, line in enumerate(lines) if "ELLIPTIC KERNEL ROWS" in line)
-    first = next(i for i in rules if i > head)
-    last = rules[-1]
-    for i in range(first + 1, last):
-        body = lines[i].lstrip()
-        body = body[2:] if body.startswith("# ") else body.removeprefix("#")
-        lines[i] = lines[i][: len(lines[i]) - len(lines[i].lstrip())] + body
-    return "\n".join(lines) + "\n"
-
-
-def test_the_commented_elliptic_rows_of_the_paper_study_validate(tmp_path):
+def test_the_elliptic_rows_of_the_paper_study_validate(tmp_path):
     from sphlab.registry import registries
 
     if "elliptic" not in registries()["kernel"].entries:
         pytest.skip("the elliptic kernel is not installed")
-    text = uncomment_elliptic_block(Path("studies/paper.yaml").read_text())
+    text = Path("studies/paper.yaml").read_text()
     path = tmp_path / "paper.yaml"
     path.write_text(text.replace("base: configs/", f"base: {Path.cwd()}/configs/"))
     st, runs = sweep.load(path)
     cases = {r.point.case for r in runs}
-    assert {"parabolic_elliptic", "rayleigh_f", "annulus_elliptic"} <= cases
+    assert {"parabolic_elliptic", "rayleigh_f", "annulus_elliptic", "rayleigh_wcsph"} <= cases
     f_sweep = [r for r in runs if r.point.case == "rayleigh_f"]
-    assert len(f_sweep) == 9 * 5
-    assert {r.config["kernel"]["f"] for r in f_sweep} == {0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8}
+    assert len(f_sweep) == 10 * 5
+    assert {r.config["kernel"]["f"] for r in f_sweep} == {i / 10 for i in range(10)}
     assert all(r.config["viscosity"]["name"] == "transformed" for r in f_sweep)
 
 
