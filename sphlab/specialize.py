@@ -82,5 +82,6 @@ def passes_for(**functions):
 
 def engine_passes(kernel, wall_model, viscosity):
     """The loops for one run's kernel, wall model and viscosity operator."""
-    return passes_for(shape=kernel.shape, dshape=kernel.dshape, project=wall_model.project,
-                      pair=viscosity.pair)
+    sym_w, sym_grad = kernel.pair_functions()
+    return passes_for(shape=kernel.shape, dshape=kernel.dshape, sym_w=sym_w, sym_grad=sym_grad,
+                      project=wall_model.project, pair=viscosity.pair)

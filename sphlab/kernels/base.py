@@ -7,6 +7,7 @@ from typing import ClassVar
 from pydantic import Field
 
 from ..registry import Params, Plugin
+from .symmetrization import PAIRS
 
 
 class KernelParams(Params):
@@ -27,6 +28,11 @@ class Kernel(Plugin):
     sigma: ClassVar[float] = 1.0
     shape = None  # staticmethod(numba dispatcher): q -> w(q)
     dshape = None  # numba dispatcher: q -> dw/dq
+
+    def pair_functions(self):
+        """The compiled (pair W, pair grad W) the engine binds for this kernel: an anisotropic
+        kernel's ``pair`` parameter chooses; a circular one has nothing to choose."""
+        return PAIRS[getattr(self.params, "pair", "mean_kernel")]
 
     def axes(self) -> tuple[float, float]:
         """Scales (a, b) along the kernel's major and minor axes; a * b sets det(G) = 1/(a b)."""

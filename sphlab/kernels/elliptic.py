@@ -50,6 +50,10 @@ class EllipticParams(KernelParams):
     # sqrt reads beta/alpha = 1 - f, linear beta/alpha = (1 - f)^2; both keep alpha beta = h^2.
     axes_rule: Literal["sqrt", "linear"] = Field(
         "sqrt", description="alpha, beta from f: sqrt (h/sqrt(1-f), h sqrt(1-f)) or linear")
+    # How two particles with different orientations share one pair kernel; both keep every
+    # pair term antisymmetric (sphlab/kernels/symmetrization.py).
+    pair: Literal["mean_kernel", "mean_metric"] = Field(
+        "mean_kernel", description="pair symmetrisation: mean of the kernels or of the metrics")
 
 
 class EllipticKernel(Kernel):

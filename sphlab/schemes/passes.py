@@ -3,12 +3,13 @@
 Each pass gathers, for each particle a, a sum over the rows of a neighbour table, so the loops
 are parallel without racing writes and give the same bits on every run with one thread.
 The kernel enters as its compiled shape functions and per-particle tensors G (see
-:mod:`sphlab.kernels.tensor`); the pair kernel is symmetrised as the mean of the two particles'
-kernels, W_ab = (W(r; G_a) + W(r; G_b)) / 2, which makes every gradient term antisymmetric in
-(a, b) and so conserves linear momentum. For an isotropic kernel the two halves are equal and
-the second evaluation is skipped.
+:mod:`sphlab.kernels.tensor`); the pair kernel is symmetrised as the kernel's ``pair``
+parameter selects (:mod:`sphlab.kernels.symmetrization`: by default the mean of the two
+particles' kernels), which makes every gradient term antisymmetric in (a, b) and so conserves
+linear momentum. For an isotropic kernel the two are equal and one evaluation is made.
 
-The plugins' compiled functions (``shape``, ``dshape``, ``project``, ``pair``) are globals of
+The plugins' compiled functions (``shape``, ``dshape``, ``sym_w``, ``sym_grad``, ``project``,
+``pair``) are globals of
 this module, bound in the block below, so that numba inlines them and caches the result on
 disk. :mod:`sphlab.specialize` makes, per combination of plugins, a copy of this module with
 that block rebinding them; this file itself is the copy for (m4, normal_only, morris).
@@ -23,7 +24,6 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from sphlab.kernels.tensor import grad_w_g, w_g
 from sphlab.particles import WALL
 from sphlab.space import min_image
 
@@ -33,6 +33,8 @@ FAST = {"reassoc", "contract", "nsz", "arcp"}
 
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
 from sphlab.kernels.m4 import m4_dshape as dshape, m4_shape as shape  # noqa: E402
+from sphlab.kernels.symmetrization import mean_kernel_grad as sym_grad  # noqa: E402
+from sphlab.kernels.symmetrization import mean_kernel_w as sym_w  # noqa: E402
 from sphlab.viscosity.morris import morris_pair as pair  # noqa: E402
 from sphlab.walls.normal_only import project_normal as project  # noqa: E402
 # --- end of plugin bindings
@@ -40,19 +42,14 @@ from sphlab.walls.normal_only import project_normal as project  # noqa: E402
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
 def pair_w(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
-    wa = w_g(shape, sa, rx, ry, ga0, ga1, ga2, ga3)
-    if iso:
-        return wa
-    return 0.5 * (wa + w_g(shape, sb, rx, ry, gb0, gb1, gb2, gb3))
+    """W_ab, symmetrised as the kernel's ``pair`` parameter says (``sym_w``)."""
+    return sym_w(shape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
 def pair_grad(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
-    gx, gy = grad_w_g(dshape, sa, rx, ry, ga0, ga1, ga2, ga3)
-    if iso:
-        return gx, gy
-    hx, hy = grad_w_g(dshape, sb, rx, ry, gb0, gb1, gb2, gb3)
-    return 0.5 * (gx + hx), 0.5 * (gy + hy)
+    """grad_a W_ab, antisymmetric in (a, b) for either symmetrisation (``sym_grad``)."""
+    return sym_grad(dshape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
