@@ -104,3 +104,21 @@ def test_its_own_tests_pass():
                            "tests"], capture_output=True, text=True, cwd=EXAMPLE, timeout=300)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
     assert " passed" in proc.stdout
+
+
+def test_a_study_uses_it_from_yaml(tmp_path):
+    """A study file names the third-party kernel beside the built-in one, and both run."""
+    base = tmp_path / "rayleigh.yaml"
+    base.write_text(yaml.safe_dump({**RAYLEIGH, "kernel": {"name": "m4"}}))
+    study = tmp_path / "s.yaml"
+    study.write_text(yaml.safe_dump({
+        "name": "wendland_study", "base": str(base),
+        "grid": {"kernel": [{"name": "m4"}, {"name": "wendland_c2"}]},
+        "metrics": ["nu_eff_ratio"]}))
+    out = tmp_path / "out"
+    rc, _, err = cli("study", study, "--out", out, "--workers", 1, "--no-progress")
+    assert rc == 0, err
+    table = pd.read_csv(out / "results.csv")
+    assert sorted(table["kernel.name"]) == ["m4", "wendland_c2"]
+    assert set(table["status"]) == {"ok"}
+    assert "wendland_c2" in (out / "report.md").read_text()
