@@ -4,8 +4,9 @@
 #
 #   sphlab study studies/stability.yaml --out results/stability
 #
-# 40 runs of the circular kernel: about 5 minutes on 2 idle cores (a run costs ~8 s at dt = 0.25;
-# smaller dt and larger N cost proportionally more, unstable runs stop early).
+# 94 runs: 40 of the circular kernel and 54 of the elliptic one (a circular run costs ~1 s at
+# dt = 0.25, an elliptic one 2-5 s; smaller dt and larger N cost proportionally more, unstable
+# runs stop early). Not yet run in full.
 # The stability monitor (run.monitor) ends a run that blows up, turns noisy or loses particles
 # through a wall: status 'unstable', with the reason, in results.csv and report.md.
 name: stability
