@@ -22,8 +22,6 @@ from .monitor import StabilityMonitor, Unstable, profile_noise
 from .registry import registries
 from .state import State
 
-FAMILIES_IN_STATE = ("kernel", "viscosity", "wall_model", "orientation", "scene")
-
 
 @dataclass
 class RunResult:

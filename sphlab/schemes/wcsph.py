@@ -254,7 +254,7 @@ class WCSPH(Scheme):
 
     def _continuity(self, st, dt: float) -> None:
         """rho^(n+1) = rho^n + dt R at the midpoint positions, with the half-kicked velocities."""
-        prm, p, k, w, nf = self.params, st.p, st.kernel, self._work, st.nf
+        prm, p, w, nf = self.params, st.p, self._work, st.nf
         xs, ys = w["xs"], w["ys"]
         xs[:] = p.x + 0.5 * dt * p.vx
         ys[:] = p.y + 0.5 * dt * p.vy

@@ -84,7 +84,7 @@ def _summary(df: pd.DataFrame, manifest: dict) -> list[str]:
         lines += [manifest["description"].strip(), ""]
     lines += [
         f"- made by: `{manifest.get('command') or 'sphlab study ' + str(manifest.get('study_file'))}`",
-        f"- rebuilt by: `sphlab report DIR` from DIR/results.csv's sources (study.json, runs/)",
+        "- rebuilt by: `sphlab report DIR` from DIR/results.csv's sources (study.json, runs/)",
         f"- sphlab {manifest.get('sphlab_version', '?')}; {len(df)} points, "
         f"{df['run_id'].nunique() if not df.empty else 0} distinct runs; status: "
         + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())),
