@@ -304,8 +304,28 @@ def _rayleigh_nu_u(store, row) -> tuple[float, float]:
     return float(nu), float(U)
 
 
+# The flattenings Fig. 12 compares (the paper: circular against f = 0.6), when a study sweeps f.
+FIG12_F = (0.0, 0.3, 0.6)
+
+
+def _fig12_series(df, swept, opts):
+    """One run per scheme, h and f (f in FIG12_F; a circular kernel is f = 0), lowest seed
+    first: delta(t) depends on the discretisation, not on how the runs were grouped into cases.
+    Without an f axis: _series."""
+    sub = df[_scene(df, "rayleigh") & (df["status"] == "ok")]
+    if "kernel.f" not in sub.columns or sub.empty:
+        return _series(df, "rayleigh", swept, opts)
+    sub = sub.assign(f=numeric(sub, "kernel.f", 0.0))
+    sub = sub[sub["f"].isin(FIG12_F)]
+    if "seed" in sub.columns:
+        sub = sub.sort_values("seed", kind="stable")
+    cols = [c for c in ("scheme.name", "kernel.h", "f") if c in sub.columns]
+    firsts = sub.groupby(cols, dropna=False, sort=True).head(1)
+    return [row for _, row in firsts.iterrows()][: max(opts.max_series, 8)], cols
+
+
 def fig12(store, df, swept, opts, out):
-    rows, cols = _series(df, "rayleigh", swept, opts)
+    rows, cols = _fig12_series(df, swept, opts)
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     drawn, nu, t_max = 0, np.nan, 0.0
     for row in rows:
@@ -326,7 +346,7 @@ def fig12(store, df, swept, opts, out):
     ax.set_xlabel("t")
     ax.set_ylabel("delta (u = 0.01 U)")
     ax.set_title("Rayleigh flow: boundary-layer thickness", fontsize=9)
-    ax.legend(fontsize=6)
+    ax.legend(fontsize=6, loc="lower right")
     fig.tight_layout()
     _save(fig, out / "fig12_delta_t.png")
     return [("fig12_delta_t.png", "Rayleigh flow: boundary-layer thickness delta(0.01 U) against t, "
