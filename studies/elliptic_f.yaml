@@ -3,7 +3,7 @@
 #
 #   sphlab study studies/elliptic_f.yaml --out results/elliptic_f
 #
-# 28 runs, about 15 minutes on 2 cores (a parabolic run of 48 000 steps costs 40-140 s).
+# 28 runs, 11 minutes on 2 cores (a parabolic run of 48 000 steps costs 40-140 s); docs/elliptic_f/
 name: elliptic_f
 description: >
   nu_num of the inviscid parabolic channel (t = 2400) and of the free vortex in the annulus
