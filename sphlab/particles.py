@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 
+import numba as nb
 import numpy as np
 
 FLUID = 0
@@ -57,3 +58,16 @@ class Particles:
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@nb.njit(cache=True, inline="always")
+def velocity_partner_rho(a, b, rho, kind, noslip):
+    """rho_b for a pair that exchanges velocity (viscosity, neighbourhood averages of v):
+    rho[b] for a fluid particle, the mirror rho[a] for a no-slip wall particle (which carries
+    its wall's velocity), and -1 for a slip wall particle, which exchanges no tangential
+    momentum and is skipped."""
+    if kind[b] != WALL:
+        return rho[b]
+    if noslip[b] == 0:
+        return -1.0
+    return rho[a]

@@ -29,6 +29,10 @@ from .schemes import passes as _template
 BEGIN = "# --- plugin bindings"
 END = "# --- end of plugin bindings"
 _LOADED: dict[str, object] = {}
+# The sphlab modules whose compiled functions the template's loops inline (directly or through
+# one another); a new import of the template from a sphlab module belongs here too.
+_HELPERS = ("sphlab.kernels.symmetrization", "sphlab.kernels.tensor", "sphlab.particles",
+            "sphlab.space")
 
 
 def cache_dir() -> Path:
@@ -56,8 +60,12 @@ def passes_for(**functions):
         lines.append(line + "  # noqa: E402")
         sources.append(src)
     template = inspect.getsource(_template)
-    key = hashlib.sha256("\n".join([template, numba.__version__, *lines, *sources]).encode()
-                         ).hexdigest()[:16]
+    # numba's cache checks only the file it compiled; the sphlab modules the loops inline from
+    # (tensor, space, particles, symmetrisation) must be part of the key, or editing one of them
+    # would leave stale compiled loops behind.
+    helpers = [inspect.getsource(importlib.import_module(m)) for m in _HELPERS]
+    key = hashlib.sha256("\n".join([template, numba.__version__, *lines, *sources, *helpers]
+                                   ).encode()).hexdigest()[:16]
     if key in _LOADED:
         return _LOADED[key]
     head, _, rest = template.partition(BEGIN)

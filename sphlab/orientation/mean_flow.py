@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import Field
 
 from ..kernels.m4 import m4_shape
-from ..particles import WALL
+from ..particles import velocity_partner_rho
 from ..space import min_image
 from . import Orientation
 from .velocity import RestParams, TurnLimited, set_axis
@@ -38,11 +38,9 @@ def mean_flow_axes(x, y, vx, vy, m, rho, kind, noslip, table, counts, period, nf
         sw, su, sv = w0, w0 * vx[a], w0 * vy[a]
         for k in range(counts[a]):
             b = table[a, k]
-            rho_b = rho[b]
-            if kind[b] == WALL:
-                if noslip[b] == 0:
-                    continue
-                rho_b = rho[a]
+            rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
+            if rho_b < 0.0:
+                continue
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
             w = m[b] / rho_b * m4_shape(s * np.sqrt(rx * rx + ry * ry))

@@ -36,7 +36,7 @@ import numpy as np
 from pydantic import Field
 
 from ..kernels.m4 import m4_dshape
-from ..particles import WALL
+from ..particles import velocity_partner_rho
 from ..space import min_image
 from . import Orientation
 from .velocity import RestParams, TurnLimited, set_axis
@@ -52,11 +52,9 @@ def velocity_gradient(a, x, y, vx, vy, m, rho, kind, noslip, table, counts, peri
     m00 = m01 = m10 = m11 = 0.0
     for k in range(counts[a]):
         b = table[a, k]
-        rho_b = rho[b]
-        if kind[b] == WALL:
-            if noslip[b] == 0:
-                continue
-            rho_b = rho[a]
+        rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
+        if rho_b < 0.0:
+            continue
         rx = min_image(x[a] - x[b], period[0])
         ry = min_image(y[a] - y[b], period[1])
         q = s * np.sqrt(rx * rx + ry * ry)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from sphlab.particles import WALL
+from sphlab.particles import WALL, velocity_partner_rho
 from sphlab.space import min_image
 
 # Reassociation and fused multiply-add in the pair sums (not "fast" NaN/inf handling, which the
@@ -151,11 +151,9 @@ def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
         sy = 0.0
         for k in range(counts[a]):
             b = table[a, k]
-            rho_b = rho[b]
-            if kind[b] == WALL:
-                if noslip[b] == 0:
-                    continue
-                rho_b = rho[a]
+            rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
+            if rho_b < 0.0:
+                continue
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
             gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
