@@ -180,9 +180,10 @@ def _advance(cfg, scheme, st, plan, res, timing, progress) -> None:
                 progress(k / plan.n_steps, f"t={st.t:.4g}")
         if k in plan.snap_steps:
             res.snapshots.append((st.t, _snapshot(st)))
-        if k == 2:  # the first step's excess over the second is compile (or cache-load) time
-            timing["compile"] += max(first[0] - first[1], 0.0)
-    timing["loop"] = time.perf_counter() - t_loop - (timing["compile"] if len(first) == 2 else 0)
+    # the first step's excess over the second is the loop's compile (or cache-load) time
+    loop_compile = max(first[0] - first[1], 0.0) if len(first) == 2 else 0.0
+    timing["compile"] += loop_compile
+    timing["loop"] = time.perf_counter() - t_loop - loop_compile
 
 
 def _record(st, scheme, res, U) -> dict:
