@@ -127,8 +127,10 @@ def simulate(cfg, progress=None) -> RunResult:
     try:
         p, nf, domain = scene.build(plugins["kernel"], np.random.default_rng(cfg.seed))
         res.metrics.update(n_particles=int(nf), n_wall_particles=int(len(p) - nf))
+        # a scheme without a skin parameter gets the State's default
+        skin = {"skin": scheme.params.skin} if hasattr(scheme.params, "skin") else {}
         st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
-                   plugins["orientation"], scene, skin=getattr(scheme.params, "skin", 0.3))
+                   plugins["orientation"], scene, **skin)
         _advance(cfg, scheme, st, plan, res, timing, progress)
     except Unstable as exc:
         res.metrics.update(status="unstable", status_reason=str(exc))
