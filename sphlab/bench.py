@@ -12,7 +12,9 @@ The cases of issue 6, medians of repeats, one thread unless a case says otherwis
   particle-iteration (fluid particles x corrector iterations), at the config's size (760
   fluid particles), ~2000 and ~1e4, 1e5, 1e6 fluid particles (length and height scaled
   together), circular and elliptic (f = 0.6) kernels; and one corrector iteration alone
-  (density pass + correction pass), as C density passes per particle;
+  (density pass + correction pass with the tentative move and the velocity update, timed as
+  the scheme's N iterations in their one compiled call, over N), as C density passes per
+  particle;
 * compile time (a fresh numba cache, in a subprocess) and warm start (cache populated): the
   time from launching the process to the end of the first time step of ``simulate``, and
   the wall time of a one-step ``sphlab run``;
@@ -254,17 +256,26 @@ def rayleigh_state(n_target: int | None = None, extra: list[str] = ()):
 
 
 def _corrector(scheme, st):
-    """One corrector iteration, density pass + correction pass, at today's fixed positions."""
-    xs, ys = st.p.x.copy(), st.p.y.copy()
-    dvx, dvy = np.zeros(st.nf), np.zeros(st.nf)
-    c = scheme.params.correction
+    """The scheme's N corrector iterations as a run does them (one compiled call), at today's
+    positions; returns (function, N) so that a repeat's time over N is one iteration.
 
-    def iteration():
-        scheme.density(st, xs, ys)
-        scheme.correct(st, xs, ys, c, dvx, dvy)
+    Fluid velocities start at zero each repeat and the list is not rebuilt (the shift limit is
+    infinite): the tentative positions then move by the corrections alone, so every repeat
+    does the same work, N density passes and N correction passes with their O(N) updates.
+    """
+    p, nf = st.p, st.nf
+    xs, ys = p.x.copy(), p.y.copy()
+    vx, vy = np.zeros(nf), np.zeros(nf)
+    n_iter = scheme.params.iterations
+    st.neighbors_at(xs, ys)
 
-    iteration()  # a first call may rebuild the list at these positions
-    return iteration
+    def iterations():
+        vx[:] = 0.0
+        vy[:] = 0.0
+        scheme.corrector_call(st, n_iter, vx, vy, xs, ys, math.inf)
+
+    iterations()
+    return iterations, n_iter
 
 
 def _beside_c(fn, reps, cref, lat, h):
@@ -298,7 +309,9 @@ def step_cases(n_target, kernel_name, extra, threads, cref, quick) -> list[dict]
     rebuilds = st.stats["rebuilds"]
     t_step, c_step = _beside_c(lambda: scheme.step(st), reps, cref, lat, h)
     rebuilds = (st.stats["rebuilds"] - rebuilds) / reps
-    t_corr, c_corr = _beside_c(_corrector(scheme, st), reps, cref, lat, h)
+    corrector, n_iter = _corrector(scheme, st)
+    t_corr, c_corr = _beside_c(corrector, reps, cref, lat, h)
+    t_corr /= n_iter
     numba.set_num_threads(1)
     common = {"n_particles": nf, "n_total": len(st.p), "n_target": n_target, "h_over_dx": h,
               "threads": threads, "kernel": kernel_name, "repeats": reps, "load_avg": _load()}

@@ -96,57 +96,134 @@ def _axis_span(n):
     return 0, n, True
 
 
+@nb.njit(cache=True)
+def _stencil_runs(cx, cy, ncell, period, start, lo, hi):
+    """The cells around (cx, cy) as runs [lo, hi) of the cell-sorted order, in (dx, dy) order.
+
+    Returns (number of runs, plain): ``plain`` is True when no run wrapped around a periodic
+    axis of 4 or more cells, so that r_a - r_b is already the minimum image for every
+    candidate (|r| < 2 cell widths <= period / 2). Runs that are contiguous are merged.
+    """
+    ax0, ax1, axall = _axis_span(ncell[0])
+    ay0, ay1, ayall = _axis_span(ncell[1])
+    plain = ((period[0] <= 0.0 or ncell[0] >= 4) and (period[1] <= 0.0 or ncell[1] >= 4))
+    nr = 0
+    for dx in range(ax0, ax1):
+        ux = dx if axall else cx + dx
+        if ux < 0 or ux >= ncell[0]:
+            if period[0] <= 0.0:
+                continue
+            ux %= ncell[0]
+            plain = False
+        for dy in range(ay0, ay1):
+            uy = dy if ayall else cy + dy
+            if uy < 0 or uy >= ncell[1]:
+                if period[1] <= 0.0:
+                    continue
+                uy %= ncell[1]
+                plain = False
+            c = ux * ncell[1] + uy
+            if start[c + 1] == start[c]:
+                continue
+            if nr > 0 and hi[nr - 1] == start[c]:
+                hi[nr - 1] = start[c + 1]
+            else:
+                lo[nr] = start[c]
+                hi[nr] = start[c + 1]
+                nr += 1
+    return nr, plain
+
+
 @nb.njit(cache=True, parallel=True)
-def _fill(x, y, period, radius, order, start, ncell, cell, table, counts,
+def _fill(x, y, period, radius, order, start, ncell, table, counts,
           tensor, g00, g01, g10, g11, qmax):
-    """Fill each particle's row; return the largest row length found (overflow if > capacity)."""
+    """Fill each particle's row; return the largest row length found (overflow if > capacity).
+
+    Cell by cell (in parallel over columns of cells): the candidates of the 3x3 stencil are
+    gathered once into contiguous buffers, then each particle of the cell keeps those within
+    the radius. Rows list neighbours in cell order, and within a cell in index order, whichever
+    path a cell takes, so a table is the same for the same particles.
+    """
     n = x.size
     cap = table.shape[1]
     r2 = radius * radius
     q2 = qmax * qmax
-    longest = np.zeros(n, np.int64)
-    ax0, ax1, axall = _axis_span(ncell[0])
-    ay0, ay1, ayall = _axis_span(ncell[1])
-    for i in nb.prange(n):
-        ci = cell[i] // ncell[1]
-        cj = cell[i] % ncell[1]
-        k = 0
-        for dx in range(ax0, ax1):
-            cx = dx if axall else ci + dx
-            if cx < 0 or cx >= ncell[0]:
-                if period[0] > 0.0:
-                    cx %= ncell[0]
-                else:
-                    continue
-            for dy in range(ay0, ay1):
-                cy = dy if ayall else cj + dy
-                if cy < 0 or cy >= ncell[1]:
-                    if period[1] > 0.0:
-                        cy %= ncell[1]
-                    else:
-                        continue
-                c = cx * ncell[1] + cy
-                for s in range(start[c], start[c + 1]):
+    nc = ncell[0] * ncell[1]
+    most = 0
+    for c in range(nc):
+        most = max(most, start[c + 1] - start[c])
+    width = 9 * most + 1
+    longest = np.zeros(ncell[0], np.int64)
+    for cx in nb.prange(ncell[0]):
+        lo = np.empty(9, np.int64)
+        hi = np.empty(9, np.int64)
+        bx = np.empty(width)
+        by = np.empty(width)
+        bj = np.empty(width, np.int64)
+        row = np.empty(width, np.int64)
+        col_most = 0
+        for cy in range(ncell[1]):
+            c = cx * ncell[1] + cy
+            if start[c] == start[c + 1]:
+                continue
+            nr, plain = _stencil_runs(cx, cy, ncell, period, start, lo, hi)
+            nb_ = 0
+            for r in range(nr):
+                for s in range(lo[r], hi[r]):
                     j = order[s]
-                    if j == i:
-                        continue
-                    rx = min_image(x[i] - x[j], period[0])
-                    ry = min_image(y[i] - y[j], period[1])
-                    if rx * rx + ry * ry >= r2:
-                        continue
-                    if tensor:
-                        ui = g00[i] * rx + g01[i] * ry
-                        vi = g10[i] * rx + g11[i] * ry
-                        uj = g00[j] * rx + g01[j] * ry
-                        vj = g10[j] * rx + g11[j] * ry
-                        if ui * ui + vi * vi >= q2 and uj * uj + vj * vj >= q2:
-                            continue
-                    if k < cap:
-                        table[i, k] = j
-                    k += 1
-        counts[i] = min(k, cap)
-        longest[i] = k
-    return longest.max() if n else 0
+                    bx[nb_] = x[j]
+                    by[nb_] = y[j]
+                    bj[nb_] = j
+                    nb_ += 1
+            for si in range(start[c], start[c + 1]):
+                i = order[si]
+                if plain and not tensor:
+                    k = _keep_plain(x[i], y[i], bx, by, bj, nb_, i, r2, row)
+                else:
+                    k = _keep(x[i], y[i], bx, by, bj, nb_, i, r2, period, row,
+                              tensor, g00, g01, g10, g11, q2)
+                for t in range(min(k, cap)):
+                    table[i, t] = row[t]
+                counts[i] = min(k, cap)
+                col_most = max(col_most, k)
+        longest[cx] = col_most
+    return longest.max() if ncell[0] else 0
+
+
+@nb.njit(cache=True, inline="always")
+def _keep_plain(xi, yi, bx, by, bj, nb_, i, r2, row):
+    """Candidates within the radius, without a branch (the loop vectorises): the hot path."""
+    k = 0
+    for t in range(nb_):
+        rx = xi - bx[t]
+        ry = yi - by[t]
+        row[k] = bj[t]
+        k += np.int64((rx * rx + ry * ry < r2) & (bj[t] != i))
+    return k
+
+
+@nb.njit(cache=True, inline="always")
+def _keep(xi, yi, bx, by, bj, nb_, i, r2, period, row, tensor, g00, g01, g10, g11, q2):
+    """Candidates within the radius under the minimum image, and inside either ellipse."""
+    k = 0
+    for t in range(nb_):
+        j = bj[t]
+        if j == i:
+            continue
+        rx = min_image(xi - bx[t], period[0])
+        ry = min_image(yi - by[t], period[1])
+        if rx * rx + ry * ry >= r2:
+            continue
+        if tensor:
+            ui = g00[i] * rx + g01[i] * ry
+            vi = g10[i] * rx + g11[i] * ry
+            uj = g00[j] * rx + g01[j] * ry
+            vj = g10[j] * rx + g11[j] * ry
+            if ui * ui + vi * vi >= q2 and uj * uj + vj * vj >= q2:
+                continue
+        row[k] = j
+        k += 1
+    return k
 
 
 class NeighborList:
@@ -193,10 +270,10 @@ class NeighborList:
             self.counts = np.zeros(x.size, np.int32)
         use_g = tensor is not None
         g = tensor if use_g else (np.zeros(1),) * 4
-        order, start, ncell, cell = cell_list(x, y, origin, period, self.cutoff)
+        order, start, ncell, _ = cell_list(x, y, origin, period, self.cutoff)
         while True:
-            longest = _fill(x, y, period, self.cutoff, order, start, ncell, cell,
-                            self.table, self.counts, use_g, g[0], g[1], g[2], g[3], qmax)
+            longest = _fill(x, y, period, self.cutoff, order, start, ncell, self.table,
+                            self.counts, use_g, g[0], g[1], g[2], g[3], qmax)
             if longest <= self.table.shape[1]:
                 break
             self.overflowed += 1

@@ -66,8 +66,6 @@ def velocity_partner_rho(a, b, rho, kind, noslip):
     rho[b] for a fluid particle, the mirror rho[a] for a no-slip wall particle (which carries
     its wall's velocity), and -1 for a slip wall particle, which exchanges no tangential
     momentum and is skipped."""
-    if kind[b] != WALL:
-        return rho[b]
-    if noslip[b] == 0:
-        return -1.0
-    return rho[a]
+    wall = kind[b] == WALL
+    rho_b = rho[a] if wall else rho[b]
+    return -1.0 if (wall & (noslip[b] == 0)) else rho_b  # selects: the pair loops vectorise

@@ -113,3 +113,20 @@ def test_two_threads_give_the_same_bits(config, tmp_path):
     finally:
         numba.set_num_threads(before)
     assert_identical(one, two)
+
+
+def test_a_cold_and_a_warm_compile_cache_give_the_same_bits(config, tmp_path):
+    """The first run after a change compiles the loops; later runs load them from the disk
+    cache. Both must compute the same bits (numba 0.68 fused multiply-adds differently in a
+    freshly compiled parallel loop than in the cached one, until "contract" left FAST)."""
+    caches = {"NUMBA_CACHE_DIR": str(tmp_path / "numba"), "SPHLAB_CACHE_DIR": str(tmp_path / "sphlab")}
+    env = {**os.environ, **caches}
+    runs = []
+    for name in ("cold", "warm"):
+        proc = subprocess.run([sys.executable, "-m", "sphlab.cli", "run", str(config), "--out",
+                               str(tmp_path / name), "--no-progress"], capture_output=True,
+                              text=True, env=env, timeout=600)
+        assert proc.returncode == 0, proc.stderr
+        runs.append(outputs(tmp_path / name))
+    assert any((tmp_path / "numba").rglob("*.nbi")), "the first run wrote no cache"
+    assert_identical(*runs)

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .tensor import grad_w_g, w_g
+from .tensor import _radial, grad_w_g, w_g
 
 
 @nb.njit(inline="always")
@@ -66,10 +66,7 @@ def mean_metric_grad(dshape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, 
     m00, m01, m11, s = _mean_metric(sa, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3)
     mx = m00 * rx + m01 * ry
     my = m01 * rx + m11 * ry
-    q = np.sqrt(rx * mx + ry * my)
-    if q <= 0.0:
-        return 0.0, 0.0
-    d = s * dshape(q) / q
+    d = _radial(dshape, s, np.sqrt(rx * mx + ry * my))
     return d * mx, d * my
 
 

@@ -45,7 +45,16 @@ def grad_w_g(dshape, sigma_det, rx, ry, g00, g01, g10, g11):
     u = g00 * rx + g01 * ry
     v = g10 * rx + g11 * ry
     q = np.sqrt(u * u + v * v)
-    if q <= 0.0:
-        return 0.0, 0.0
-    d = sigma_det * dshape(q) / q
+    d = _radial(dshape, sigma_det, q)
     return d * (g00 * u + g10 * v), d * (g01 * u + g11 * v)
+
+
+@nb.njit(inline="always")
+def _radial(dshape, sigma_det, q):
+    """sigma det(G) w'(q) / q, and 0 at q = 0 (coincident particles exert no force).
+
+    Written as selects, not a branch, so that the pair loops stay vectorisable.
+    """
+    qs = q if q > 0.0 else 1.0
+    d = sigma_det * dshape(qs) / qs
+    return d if q > 0.0 else 0.0

@@ -55,11 +55,15 @@ class DensityHomogenization(Scheme):
         self._work.update({k: np.zeros(nf) for k in ("vx", "vy", "dvx", "dvy", "ax", "ay")})
 
     def density(self, st, x, y) -> None:
-        """Summation density of every particle at positions (x, y), into st.p.rho."""
+        """Summation density of the fluid particles at positions (x, y), into st.p.rho.
+
+        Wall particles take the fluid particle's density in every pair term (a mirror), so
+        their own summation density is never needed.
+        """
         p, k = st.p, st.kernel
         table, counts = st.neighbors_at(x, y)
         st.passes.density_pass(k.shape(0.0), st.iso, x, y, p.m, st.sdet, *st.g, table, counts,
-                               st.period, len(p), p.rho)
+                               st.period, st.nf, p.rho)
 
     def correct(self, st, x, y, c, out_x, out_y) -> None:
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
@@ -79,17 +83,21 @@ class DensityHomogenization(Scheme):
 
     def iterate(self, st, n_iter, vx, vy, xs, ys) -> None:
         """N corrector iterations in compiled code, returning to Python only to rebuild the list."""
-        p, k, w, nl = st.p, st.kernel, self._work, st.nl
-        w0 = k.shape(0.0)
         done = 0
         while done < n_iter:
-            done += st.passes.corrector_iterations(
-                w0, st.iso, n_iter - done, self.params.dt, self.params.correction, self.rho0,
-                p.x, p.y, vx, vy, xs, ys, p.m, p.rho, w["pt"], p.kind, p.nx, p.ny, st.sdet,
-                *st.g, nl.table, nl.counts, st.period, nl.ref_x, nl.ref_y, 0.5 * nl.skin,
-                st.nf, w["dvx"], w["dvy"])
+            done += self.corrector_call(st, n_iter - done, vx, vy, xs, ys, 0.5 * st.nl.skin)
             if done < n_iter:
                 st.neighbors_at(xs, ys)
+
+    def corrector_call(self, st, n_iter, vx, vy, xs, ys, max_shift) -> int:
+        """One compiled call of up to ``n_iter`` iterations; it stops early (returning the
+        number done) once a tentative position is ``max_shift`` from the list's positions."""
+        p, w, nl = st.p, self._work, st.nl
+        return st.passes.corrector_iterations(
+            st.kernel.shape(0.0), st.iso, n_iter, self.params.dt, self.params.correction,
+            self.rho0, p.x, p.y, vx, vy, xs, ys, p.m, p.rho, w["pt"], p.kind, p.nx, p.ny,
+            st.sdet, *st.g, nl.table, nl.counts, st.period, nl.ref_x, nl.ref_y, max_shift,
+            st.nf, w["dvx"], w["dvy"])
 
     def step(self, st, at_rest: bool = False) -> None:
         """One time step; ``at_rest`` (the relaxation) drops explicit terms and stops the walls."""

@@ -27,9 +27,11 @@ import numpy as np
 from sphlab.particles import WALL, velocity_partner_rho
 from sphlab.space import min_image
 
-# Reassociation and fused multiply-add in the pair sums (not "fast" NaN/inf handling, which the
-# stability monitor relies on): a fixed build still gives the same bits on every run.
-FAST = {"reassoc", "contract", "nsz", "arcp"}
+# Reassociation in the pair sums, so that they vectorise (not "fast" NaN/inf handling, which the
+# stability monitor relies on). No "contract" (fused multiply-add): with numba 0.68 a parallel
+# loop's FMA fusion differs between the freshly compiled code and the same code loaded from the
+# disk cache, so a run's bits depended on whether the cache was warm (tests/test_determinism.py).
+FAST = {"reassoc"}
 
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
 from sphlab.kernels.m4 import m4_dshape as dshape, m4_shape as shape  # noqa: E402
@@ -88,14 +90,13 @@ def pressure_pass(iso, x, y, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, tabl
             ry = min_image(y[a] - y[b], period[1])
             gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
                                g11[a], g00[b], g01[b], g10[b], g11[b])
-            if kind[b] == WALL:
-                f = m[b] * 2.0 * pt[a]
-                tx, ty = project(f * gx, f * gy, nx[b], ny[b])
-            else:
-                f = m[b] * (pt[a] + pt[b])
-                tx, ty = f * gx, f * gy
-            sx += tx
-            sy += ty
+            # selects, not a branch, between the fluid and the wall term: the loop vectorises
+            wall = kind[b] == WALL
+            f = m[b] * (pt[a] + (pt[a] if wall else pt[b]))
+            tx, ty = f * gx, f * gy
+            wx, wy = project(tx, ty, nx[b], ny[b])
+            sx += wx if wall else tx
+            sy += wy if wall else ty
         outx[a] = -c * sx
         outy[a] = -c * sy
 
@@ -120,14 +121,15 @@ def continuity_pass(iso, x, y, vx, vy, m, rho, kind, nx, ny, sdet,
                                g00[b], g01[b], g10[b], g11[b])
             dvx = vx[a] - vx[b]
             dvy = vy[a] - vy[b]
-            if kind[b] == WALL:
-                px, py = project(gx, gy, nx[b], ny[b])
-                s += m[b] * (dvx * px + dvy * py)
-            else:
-                s += m[b] * (dvx * gx + dvy * gy)
-                if dhc > 0.0:
-                    d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
-                          / (rx * rx + ry * ry + eta2))
+            wall = kind[b] == WALL
+            px, py = project(gx, gy, nx[b], ny[b])
+            ux = px if wall else gx
+            uy = py if wall else gy
+            s += m[b] * (dvx * ux + dvy * uy)
+            if dhc > 0.0:
+                dd = (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
+                      / (rx * rx + ry * ry + eta2))
+                d += 0.0 if wall else dd
         drho[a] = s + dhc * d
 
 
@@ -152,8 +154,9 @@ def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
         for k in range(counts[a]):
             b = table[a, k]
             rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
-            if rho_b < 0.0:
-                continue
+            # a slip wall's particle (rho_b < 0) adds nothing: a select, so the loop vectorises
+            skip = rho_b < 0.0
+            rho_b = rho[a] if skip else rho_b
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
             gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
@@ -164,8 +167,8 @@ def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
             vb = g10[b] * rx + g11[b] * ry
             tx, ty = pair(rx, ry, vx[a] - vx[b], vy[a] - vy[b], gx, gy, rho[a], rho_b, m[b],
                           nu, eta2, ua * ua + va * va, ub * ub + vb * vb, h2)
-            sx += tx
-            sy += ty
+            sx += 0.0 if skip else tx
+            sy += 0.0 if skip else ty
         ax[a] = sx
         ay[a] = sy
 
@@ -201,7 +204,7 @@ def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, 
             ys[a] = y[a] + dt * vy[a]
         if max_shift(xs, ys, ref_x, ref_y, period, n) > half_skin:
             return it
-        density_pass(w0, iso, xs, ys, m, sdet, g00, g01, g10, g11, table, counts, period, n, rho)
+        density_pass(w0, iso, xs, ys, m, sdet, g00, g01, g10, g11, table, counts, period, nf, rho)
         homogenisation_pressure(rho, rho0, pt)
         pressure_pass(iso, xs, ys, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, table, counts,
                       period, nf, c, dvx, dvy)
