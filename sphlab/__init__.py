@@ -3,4 +3,9 @@
 How much numerical viscosity does a scheme add, where does it break, and what does it cost?
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
+
+from . import cache as _cache  # noqa: E402
+
+# Before any compiled function is loaded: drop cached code compiled from older sources.
+_cache.ensure_fresh()

@@ -1,4 +1,4 @@
-"""The `sphlab` command: run | study | report | validate | plugins | bench.
+"""The `sphlab` command: run | study | report | validate | plugins | bench | cache.
 
 A user's mistake (UserError) prints one line per problem and exits 2, never a traceback.
 """
@@ -156,6 +156,16 @@ def _cmd_bench(args) -> int:
     return bench_main(args)
 
 
+def _cmd_cache(args) -> int:
+    from . import cache
+
+    if args.clear:
+        print(f"removed {cache.clear()} cached files")
+    for line in cache.describe():
+        print(line)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sphlab",
@@ -206,6 +216,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quick", action="store_true", help="small sizes only")
     s.add_argument("--json", metavar="FILE", help="write the cases as JSON")
     s.set_defaults(func=_cmd_bench)
+
+    s = sub.add_parser("cache", help="show (or --clear) the compiled-code caches")
+    s.add_argument("--clear", action="store_true",
+                   help="delete them: the next run compiles afresh (about 10-20 s)")
+    s.set_defaults(func=_cmd_cache)
     return p
 
 

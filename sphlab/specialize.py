@@ -36,8 +36,9 @@ _HELPERS = ("sphlab.kernels.symmetrization", "sphlab.kernels.tensor", "sphlab.pa
 
 
 def cache_dir() -> Path:
-    root = os.environ.get("SPHLAB_CACHE_DIR") or Path.home() / ".cache" / "sphlab"
-    return Path(root) / "specialized"
+    from .cache import root
+
+    return root() / "specialized"
 
 
 def _binding(alias: str, fn) -> tuple[str, str]:

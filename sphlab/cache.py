@@ -1,0 +1,129 @@
+"""The compiled-code caches: where they are, keeping them coherent with the source, clearing them.
+
+numba's disk cache checks only the file of the function it compiled. A cached function that
+inlines code from another module (the orientations inline the M4 shape, every pass inlines
+``sphlab.space.min_image``) would go on running code compiled before that other module was
+edited. So sphlab stamps its caches with a hash of all of its own source files: when the hash
+changes (an edit, a new version, another numba), :func:`ensure_fresh` deletes the cached
+functions of sphlab's modules before any of them is loaded, and they compile afresh. The
+specialised loops (:mod:`sphlab.specialize`) need no stamp: their file names are already hashes
+of everything they inline.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent
+SUFFIXES = (".nbi", ".nbc")
+
+
+def root() -> Path:
+    """sphlab's own cache directory ($SPHLAB_CACHE_DIR, default ~/.cache/sphlab)."""
+    return Path(os.environ.get("SPHLAB_CACHE_DIR") or Path.home() / ".cache" / "sphlab")
+
+
+def source_key() -> str:
+    """A hash of every sphlab source file and of the numba version that compiles them."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    h = hashlib.sha256()
+    try:
+        h.update(version("numba").encode())
+    except PackageNotFoundError:  # pragma: no cover - numba is a dependency
+        pass
+    for path in sorted(PACKAGE.rglob("*.py")):
+        h.update(str(path.relative_to(PACKAGE)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _numba_dirs(source_dir: Path) -> list[Path]:
+    """Where numba keeps the cache of modules in ``source_dir`` (and its subpackages)."""
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    if user:  # numba mirrors the source tree's absolute path under NUMBA_CACHE_DIR
+        return [Path(user) / str(source_dir).lstrip(os.sep)]
+    return [source_dir]
+
+
+def module_cache_files() -> list[Path]:
+    """The cached compiled functions of sphlab's own modules."""
+    out = []
+    for base in _numba_dirs(PACKAGE):
+        if base.is_dir():
+            out += [p for p in base.rglob("*") if p.suffix in SUFFIXES]
+    return out
+
+
+def specialized_files() -> list[Path]:
+    """The specialised loops' sources and their compiled functions."""
+    from .specialize import cache_dir
+
+    d = cache_dir()
+    files = [p for p in d.rglob("*") if p.is_file()] if d.is_dir() else []
+    for base in _numba_dirs(d):  # with NUMBA_CACHE_DIR, their compiled code sits there
+        if base != d and base.is_dir():
+            files += [p for p in base.rglob("*") if p.suffix in SUFFIXES]
+    return files
+
+
+def _remove(files) -> int:
+    n = 0
+    for p in files:
+        try:
+            p.unlink()
+            n += 1
+        except FileNotFoundError:  # another process removed it first
+            pass
+    return n
+
+
+def clear() -> int:
+    """Delete every compiled-code cache sphlab uses; returns the number of files removed."""
+    n = _remove(module_cache_files()) + _remove(specialized_files())
+    stamp = root() / "source.key"
+    if stamp.exists():
+        stamp.unlink()
+    return n
+
+
+def ensure_fresh() -> bool:
+    """Clear sphlab's module caches if its source changed since they were written.
+
+    Runs at ``import sphlab``, before any compiled function is loaded; returns True when it
+    cleared. Concurrent processes may both clear: that only costs a recompilation.
+    """
+    if os.environ.get("SPHLAB_KEEP_CACHE"):
+        return False
+    stamp = root() / "source.key"
+    key = source_key()
+    try:
+        if stamp.read_text() == key:
+            return False
+    except OSError:
+        pass
+    _remove(module_cache_files())
+    try:
+        stamp.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=stamp.parent, suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            f.write(key)
+        os.replace(tmp, stamp)
+    except OSError:  # a read-only home: the caches stay coherent, only the stamp is lost
+        pass
+    return True
+
+
+def describe() -> list[str]:
+    """One line per cache: where it is, how many files, how many bytes."""
+    lines = []
+    for name, files in (("sphlab modules", module_cache_files()),
+                        ("specialised loops", specialized_files())):
+        size = sum(p.stat().st_size for p in files if p.exists())
+        where = ", ".join(str(d) for d in _numba_dirs(PACKAGE)) if name == "sphlab modules" \
+            else str(root() / "specialized")
+        lines.append(f"{name}: {len(files)} files, {size / 1e6:.1f} MB ({where})")
+    return lines

@@ -1,0 +1,69 @@
+"""The compiled-code caches stay coherent with the source, and `sphlab cache --clear` empties them."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from sphlab import cache
+from sphlab.cli import main
+
+
+@pytest.fixture
+def caches(tmp_path, monkeypatch) -> Path:
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "numba"))
+    monkeypatch.setenv("SPHLAB_CACHE_DIR", str(tmp_path / "sphlab"))
+    monkeypatch.delenv("SPHLAB_KEEP_CACHE", raising=False)
+    # where numba would cache sphlab/neighbors.py's functions under NUMBA_CACHE_DIR
+    d = tmp_path / "numba" / str(cache.PACKAGE).lstrip(os.sep) / "__pycache__"
+    d.mkdir(parents=True)
+    return d
+
+
+def _plant(d: Path) -> list[Path]:
+    files = [d / "neighbors._fill-137.py311.nbi", d / "neighbors._fill-137.py311.1.nbc"]
+    for f in files:
+        f.write_bytes(b"compiled")
+    return files
+
+
+def test_an_edited_source_drops_the_compiled_modules(caches):
+    files = _plant(caches)
+    (cache.root()).mkdir(parents=True)
+    (cache.root() / "source.key").write_text("written-by-older-sources")
+    assert cache.ensure_fresh() is True
+    assert not any(f.exists() for f in files)
+    assert (cache.root() / "source.key").read_text() == cache.source_key()
+
+
+def test_unchanged_sources_keep_the_compiled_modules(caches):
+    cache.ensure_fresh()
+    files = _plant(caches)
+    assert cache.ensure_fresh() is False
+    assert all(f.exists() for f in files)
+
+
+def test_the_source_key_covers_every_module(tmp_path, monkeypatch):
+    fake = tmp_path / "pkg"
+    (fake / "sub").mkdir(parents=True)
+    (fake / "a.py").write_text("x = 1\n")
+    (fake / "sub" / "b.py").write_text("y = 2\n")
+    monkeypatch.setattr(cache, "PACKAGE", fake)
+    before = cache.source_key()
+    (fake / "sub" / "b.py").write_text("y = 3\n")
+    assert cache.source_key() != before
+
+
+def test_cache_clear_removes_every_cached_file(caches, capsys):
+    files = _plant(caches)
+    spec = cache.root() / "specialized"
+    spec.mkdir(parents=True)
+    (spec / "passes_0123.py").write_text("# generated\n")
+    assert main(["cache", "--clear"]) == 0
+    out = capsys.readouterr().out
+    assert "removed 3 cached files" in out
+    assert not any(f.exists() for f in files) and not any(spec.iterdir())
+    assert main(["cache"]) == 0
+    assert "sphlab modules: 0 files" in capsys.readouterr().out
