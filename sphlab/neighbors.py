@@ -1,7 +1,9 @@
 """Cell lists and neighbour lists, O(N), periodic along any axis.
 
 A neighbour list is a dense (N, capacity) table of neighbour indices with a count per row
-(particle i gathers from row i, so parallel loops never race). It follows JAX-MD's split:
+(particle i gathers from row i, so parallel loops never race). Given ``n_first``, each row
+lists its neighbours j < n_first first and says how many (``first``): the engine passes the
+fluid count, so the pair loops run over fluid and wall neighbours as two plain loops. It follows JAX-MD's split:
 :meth:`NeighborList.allocate` sizes it, :meth:`NeighborList.update` refills it in place and
 reports overflow as a flag, never silently; ``update`` grows the table and retries.
 
@@ -135,14 +137,15 @@ def _stencil_runs(cx, cy, ncell, period, start, lo, hi):
 
 
 @nb.njit(cache=True, parallel=True)
-def _fill(x, y, period, radius, order, start, ncell, table, counts,
+def _fill(x, y, period, radius, order, start, ncell, table, counts, first, n_first,
           tensor, g00, g01, g10, g11, qmax):
     """Fill each particle's row; return the largest row length found (overflow if > capacity).
 
     Cell by cell (in parallel over columns of cells): the candidates of the 3x3 stencil are
     gathered once into contiguous buffers, then each particle of the cell keeps those within
-    the radius. Rows list neighbours in cell order, and within a cell in index order, whichever
-    path a cell takes, so a table is the same for the same particles.
+    the radius. A row lists its neighbours j < n_first first (``first[i]`` of them), then the
+    others; each group in cell order, and within a cell in index order, whichever path a cell
+    takes, so a table is the same for the same particles.
     """
     n = x.size
     cap = table.shape[1]
@@ -182,12 +185,29 @@ def _fill(x, y, period, radius, order, start, ncell, table, counts,
                 else:
                     k = _keep(x[i], y[i], bx, by, bj, nb_, i, r2, period, row,
                               tensor, g00, g01, g10, g11, q2)
-                for t in range(min(k, cap)):
-                    table[i, t] = row[t]
                 counts[i] = min(k, cap)
+                first[i] = _split_row(table, i, row, k, n_first, cap)
                 col_most = max(col_most, k)
         longest[cx] = col_most
     return longest.max() if ncell[0] else 0
+
+
+@nb.njit(cache=True, inline="always")
+def _split_row(table, i, row, k, n_first, cap):
+    """Copy row[:k] into table row i, entries < n_first first; returns how many those are."""
+    kk = 0
+    for t in range(k):
+        if row[t] < n_first:
+            if kk < cap:
+                table[i, kk] = row[t]
+            kk += 1
+    n_lo = min(kk, cap)
+    for t in range(k):
+        if row[t] >= n_first:
+            if kk < cap:
+                table[i, kk] = row[t]
+            kk += 1
+    return n_lo
 
 
 @nb.njit(cache=True, inline="always")
@@ -229,12 +249,18 @@ def _keep(xi, yi, bx, by, bj, nb_, i, r2, period, row, tensor, g00, g01, g10, g1
 class NeighborList:
     """A reusable neighbour list: allocate once, update as particles move."""
 
-    def __init__(self, radius: float, skin: float = 0.0, capacity: int = 0, slack: float = 1.25):
+    def __init__(self, radius: float, skin: float = 0.0, capacity: int = 0, slack: float = 1.25,
+                 n_first: int | None = None):
         self.radius = float(radius)
         self.skin = float(skin)
         self.slack = slack
+        # Rows list neighbours j < n_first first (first[i] of them): the engine passes the
+        # fluid count, so that the pair loops treat fluid and wall neighbours in two plain
+        # loops instead of testing each neighbour. None: no split (first == counts).
+        self.n_first = n_first
         self.table = np.zeros((0, max(capacity, 1)), np.int32)
         self.counts = np.zeros(0, np.int32)
+        self.first = np.zeros(0, np.int32)
         self.ref_x = self.ref_y = None
         self.n_builds = 0
         self.overflowed = 0  # how often a fill overflowed and the table had to grow
@@ -247,6 +273,7 @@ class NeighborList:
         """Size the table from the particles as they are now (the slack absorbs later growth)."""
         self.table = np.zeros((x.size, max(self.table.shape[1], 1)), np.int32)
         self.counts = np.zeros(x.size, np.int32)
+        self.first = np.zeros(x.size, np.int32)
         self.update(x, y, origin, period, tensor, qmax, force=True)
         cap = int(np.ceil(self.counts.max(initial=1) * self.slack)) + 2
         if cap > self.table.shape[1]:
@@ -268,12 +295,15 @@ class NeighborList:
         if self.table.shape[0] != x.size:
             self.table = np.zeros((x.size, self.table.shape[1]), np.int32)
             self.counts = np.zeros(x.size, np.int32)
+            self.first = np.zeros(x.size, np.int32)
+        n_first = x.size if self.n_first is None else self.n_first
         use_g = tensor is not None
         g = tensor if use_g else (np.zeros(1),) * 4
         order, start, ncell, _ = cell_list(x, y, origin, period, self.cutoff)
         while True:
             longest = _fill(x, y, period, self.cutoff, order, start, ncell, self.table,
-                            self.counts, use_g, g[0], g[1], g[2], g[3], qmax)
+                            self.counts, self.first, n_first, use_g, g[0], g[1], g[2], g[3],
+                            qmax)
             if longest <= self.table.shape[1]:
                 break
             self.overflowed += 1
@@ -298,9 +328,9 @@ def _max_shift(x, y, x0, y0, period):
     return np.sqrt(m)
 
 
-def build(x, y, origin, period, radius) -> NeighborList:
-    """A one-shot circular neighbour list of the given radius."""
-    return NeighborList(radius).allocate(np.asarray(x, float), np.asarray(y, float),
+def build(x, y, origin, period, radius, n_first=None) -> NeighborList:
+    """A one-shot circular neighbour list of the given radius (rows split at ``n_first``)."""
+    return NeighborList(radius, n_first=n_first).allocate(np.asarray(x, float), np.asarray(y, float),
                                          np.asarray(origin, float), np.asarray(period, float))
 
 

@@ -49,7 +49,7 @@ class State:
         # the engine's compiled loops with this run's kernel, wall model and viscosity bound in
         self.passes = engine_passes(self.kernel, self.wall_model, self.viscosity)
         self.update_tensor(force=True)
-        self.nl = NeighborList(self.kernel.radius, self.skin)
+        self.nl = NeighborList(self.kernel.radius, self.skin, n_first=self.nf)
         self.nl.allocate(self.p.x, self.p.y, self.origin, self.period)
 
     def update_tensor(self, force: bool = False) -> None:

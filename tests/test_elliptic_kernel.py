@@ -183,20 +183,20 @@ def evaluate(kernel, s, nf, period=(0.0, 0.0), visc=None, iso=None, rho0=1.0):
     g = tensor_arrays(s["theta"], a, b)
     sdet = np.full(n, kernel.sigma / (a * b))
     period = np.asarray(period, float)
-    nl = build(x, y, np.zeros(2), period, kernel.radius)
+    nl = build(x, y, np.zeros(2), period, kernel.radius, n_first=nf)  # fluid first in each row
     iso = (not kernel.anisotropic) if iso is None else iso
     rho, pt = np.zeros(n), np.zeros(n)
     P.density_pass(kernel.shape(0.0), iso, x, y, s["m"], sdet, *g, nl.table, nl.counts, period,
                    n, rho)
-    P.homogenisation_pressure(rho, rho0, pt)
+    P.homogenisation_pressure(rho, rho0, pt, n)
     dv = np.zeros((2, nf))
     P.pressure_pass(iso, x, y, s["m"], pt, s["kind"], s["nx"], s["ny"], sdet, *g, nl.table,
-                    nl.counts, period, nf, 1.6, dv[0], dv[1])
+                    nl.counts, nl.first, period, nf, 1.6, dv[0], dv[1])
     acc = np.zeros((2, nf))
     h = kernel.params.h
     P.viscosity_pass(iso, x, y, s["vx"], s["vy"], s["m"], rho, s["kind"], s["noslip"], sdet, *g,
-                     nl.table, nl.counts, period, nf, visc.params.nu, visc.params.eta2 * h * h,
-                     h * h, acc[0], acc[1])
+                     nl.table, nl.counts, nl.first, period, nf, visc.params.nu,
+                     visc.params.eta2 * h * h, h * h, acc[0], acc[1])
     return rho, dv, acc
 
 

@@ -86,6 +86,25 @@ def test_random_matches_brute_force(periodic, n, seed):
         assert i not in row
 
 
+@pytest.mark.parametrize("periodic", PERIODICITY, ids=PERIODIC_IDS)
+@pytest.mark.parametrize("n_first", [0, 1, 250, 699, 700])
+def test_split_rows_list_the_first_particles_first(periodic, n_first):
+    """With n_first, each row holds the same neighbours, those below n_first first (the
+    engine's fluid-then-wall split), each group in the order of the unsplit row."""
+    x, y = random_particles(700, 4)
+    period = period_of(periodic)
+    plain = build(x, y, LO, period, RADIUS)
+    split = build(x, y, LO, period, RADIUS, n_first=n_first)
+    assert_exact(split, brute_pairs(x, y, period, RADIUS))
+    assert np.array_equal(plain.first, plain.counts)  # no split: every neighbour is "first"
+    for i in range(x.size):
+        row, k = split.table[i, : split.counts[i]], split.first[i]
+        ref = plain.table[i, : plain.counts[i]]
+        assert np.all(row[:k] < n_first) and np.all(row[k:] >= n_first)
+        assert np.array_equal(row[:k], ref[ref < n_first])
+        assert np.array_equal(row[k:], ref[ref >= n_first])
+
+
 @pytest.mark.parametrize("periodic", PERIODICITY[1:], ids=PERIODIC_IDS[1:])
 def test_periodic_pairs_exist_across_edges(periodic):
     """The periodic cases must find pairs that only the minimum image makes neighbours."""

@@ -127,7 +127,8 @@ def _viscous(k, visc, s, iso=None):
     h2 = k.params.h ** 2
     zeros = np.zeros(n, np.int8)
     P.viscosity_pass(iso, s["x"], s["y"], s["vx"], s["vy"], s["m"], rho, zeros, zeros, sdet, *g,
-                     nl.table, nl.counts, s["period"], n, visc.params.nu, visc.params.eta2 * h2,
+                     nl.table, nl.counts, nl.first, s["period"], n, visc.params.nu,
+                     visc.params.eta2 * h2,
                      h2, acc[0], acc[1])
     return acc
 

@@ -197,7 +197,7 @@ def test_continuity_matches_the_time_derivative_of_the_summation_density():
     drho = np.zeros(nf)
     st.passes.continuity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m,
                     p.rho, p.kind, p.nx, p.ny, st.sdet, *st.g, st.nl.table, st.nl.counts,
-                    st.period, nf, 0.0, 0.0, drho)
+                    st.nl.first, st.period, nf, 0.0, 0.0, drho)
     eps = 1e-5
     rho = []
     for s in (eps, -eps):
@@ -234,7 +234,7 @@ def test_delta_sph_term_matches_a_brute_force_sum():
     drho = np.zeros(nf)
     st.passes.continuity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m,
                     p.rho, p.kind, p.nx, p.ny, st.sdet, *st.g, st.nl.table, st.nl.counts,
-                    st.period, nf, dhc, eta2, drho)
+                    st.nl.first, st.period, nf, dhc, eta2, drho)
     rx, ry, gx, gy = _m4_grad_brute(p.x, p.y, 16.0)
     rho = p.rho
     terms = (p.m / rho)[None, :] * 2 * (rho[:, None] - rho[None, :]) * (rx * gx + ry * gy) \

@@ -68,9 +68,10 @@ class DensityHomogenization(Scheme):
     def correct(self, st, x, y, c, out_x, out_y) -> None:
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
         p, pt = st.p, self._work["pt"]
-        st.passes.homogenisation_pressure(p.rho, self.rho0, pt)
+        st.passes.homogenisation_pressure(p.rho, self.rho0, pt, st.nf)
         st.passes.pressure_pass(st.iso, x, y, p.m, pt, p.kind, p.nx, p.ny, st.sdet, *st.g,
-                                st.nl.table, st.nl.counts, st.period, st.nf, c, out_x, out_y)
+                                st.nl.table, st.nl.counts, st.nl.first, st.period, st.nf, c,
+                                out_x, out_y)
 
     def viscous(self, st, out_x, out_y) -> None:
         """Explicit viscous acceleration at x(t), with densities at x(t)."""
@@ -78,7 +79,8 @@ class DensityHomogenization(Scheme):
         self.density(st, p.x, p.y)
         h = k.params.h
         st.passes.viscosity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m, p.rho, p.kind, p.noslip,
-                                 st.sdet, *st.g, st.nl.table, st.nl.counts, st.period, st.nf,
+                                 st.sdet, *st.g, st.nl.table, st.nl.counts, st.nl.first,
+                                 st.period, st.nf,
                                  v.params.nu, v.params.eta2 * h * h, h * h, out_x, out_y)
 
     def iterate(self, st, n_iter, vx, vy, xs, ys) -> None:
@@ -96,7 +98,8 @@ class DensityHomogenization(Scheme):
         return st.passes.corrector_iterations(
             st.kernel.shape(0.0), st.iso, n_iter, self.params.dt, self.params.correction,
             self.rho0, p.x, p.y, vx, vy, xs, ys, p.m, p.rho, w["pt"], p.kind, p.nx, p.ny,
-            st.sdet, *st.g, nl.table, nl.counts, st.period, nl.ref_x, nl.ref_y, max_shift,
+            st.sdet, *st.g, nl.table, nl.counts, nl.first, st.period, nl.ref_x, nl.ref_y,
+            max_shift,
             st.nf, w["dvx"], w["dvy"])
 
     def step(self, st, at_rest: bool = False) -> None:

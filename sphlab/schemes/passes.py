@@ -71,7 +71,7 @@ def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, peri
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def pressure_pass(iso, x, y, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, table, counts,
-                  period, nf, c, outx, outy):
+                  first, period, nf, c, outx, outy):
     """The symmetric pressure-gradient sum for fluid particles a < nf:
 
         out_a = -c sum_b m_b (pt_a + pt_b) grad_a W_ab,    pt = p / rho^2.
@@ -79,94 +79,115 @@ def pressure_pass(iso, x, y, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, tabl
     With pt = (rho* - rho0) / rho*^2 and c = C it is the paper's velocity corrector (Eq. 4), a
     push from dense to sparse (grad_a W_ab points from a towards b); with pt = P / rho^2 and
     c = 1 it is the WCSPH pressure acceleration. Fluid-wall terms take the mirror pt_b = pt_a
-    and pass through the wall model's ``project`` with the wall particle's normal.
+    and pass through the wall model's ``project`` with the wall particle's normal. A row's
+    fluid neighbours come first (``first[a]`` of them), its wall neighbours after.
     """
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
-        for k in range(counts[a]):
+        for k in range(first[a]):
             b = table[a, k]
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
             gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
                                g11[a], g00[b], g01[b], g10[b], g11[b])
-            # selects, not a branch, between the fluid and the wall term: the loop vectorises
-            wall = kind[b] == WALL
-            f = m[b] * (pt[a] + (pt[a] if wall else pt[b]))
-            tx, ty = f * gx, f * gy
-            wx, wy = project(tx, ty, nx[b], ny[b])
-            sx += wx if wall else tx
-            sy += wy if wall else ty
+            f = m[b] * (pt[a] + pt[b])
+            sx += f * gx
+            sy += f * gy
+        for k in range(first[a], counts[a]):
+            b = table[a, k]
+            rx = min_image(x[a] - x[b], period[0])
+            ry = min_image(y[a] - y[b], period[1])
+            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+                               g11[a], g00[b], g01[b], g10[b], g11[b])
+            f = m[b] * (pt[a] + pt[a])
+            wx, wy = project(f * gx, f * gy, nx[b], ny[b])
+            sx += wx
+            sy += wy
         outx[a] = -c * sx
         outy[a] = -c * sy
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def continuity_pass(iso, x, y, vx, vy, m, rho, kind, nx, ny, sdet,
-                    g00, g01, g10, g11, table, counts, period, nf, dhc, eta2, drho):
+                    g00, g01, g10, g11, table, counts, first, period, nf, dhc, eta2, drho):
     """d rho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab + delta-SPH, for fluid particles a < nf.
 
     ``dhc`` = delta h c (0: no diffusion; Molteni & Colagrossi 2009). Fluid-wall gradients go
     through the wall model's ``project``; the diffusion skips wall particles, whose mirrored
-    density equals rho_a.
+    density equals rho_a. Fluid neighbours come first in a row (``first[a]``), walls after.
     """
     for a in nb.prange(nf):
         s = 0.0
         d = 0.0
-        for k in range(counts[a]):
+        for k in range(first[a]):
             b = table[a, k]
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
             gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
                                g00[b], g01[b], g10[b], g11[b])
-            dvx = vx[a] - vx[b]
-            dvy = vy[a] - vy[b]
-            wall = kind[b] == WALL
-            px, py = project(gx, gy, nx[b], ny[b])
-            ux = px if wall else gx
-            uy = py if wall else gy
-            s += m[b] * (dvx * ux + dvy * uy)
+            s += m[b] * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy)
             if dhc > 0.0:
-                dd = (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
+                d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
                       / (rx * rx + ry * ry + eta2))
-                d += 0.0 if wall else dd
+        for k in range(first[a], counts[a]):
+            b = table[a, k]
+            rx = min_image(x[a] - x[b], period[0])
+            ry = min_image(y[a] - y[b], period[1])
+            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+                               g00[b], g01[b], g10[b], g11[b])
+            px, py = project(gx, gy, nx[b], ny[b])
+            s += m[b] * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py)
         drho[a] = s + dhc * d
 
 
 @nb.njit(cache=True)
-def homogenisation_pressure(rho, rho0, pt):
-    """pt = (rho - rho0) / rho^2, the corrector's pressure term of Eq. 4."""
-    for a in range(rho.size):
+def homogenisation_pressure(rho, rho0, pt, n):
+    """pt = (rho - rho0) / rho^2, the corrector's pressure term of Eq. 4, for particles a < n."""
+    for a in range(n):
         pt[a] = (rho[a] - rho0) / (rho[a] * rho[a])
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def _viscous_pair(a, b, rho_b, iso, x, y, vx, vy, m, rho, sdet, g00, g01, g10, g11, period,
+                  nu, eta2, h2):
+    rx = min_image(x[a] - x[b], period[0])
+    ry = min_image(y[a] - y[b], period[1])
+    gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+                       g11[a], g00[b], g01[b], g10[b], g11[b])
+    ua = g00[a] * rx + g01[a] * ry
+    va = g10[a] * rx + g11[a] * ry
+    ub = g00[b] * rx + g01[b] * ry
+    vb = g10[b] * rx + g11[b] * ry
+    return pair(rx, ry, vx[a] - vx[b], vy[a] - vy[b], gx, gy, rho[a], rho_b, m[b],
+                nu, eta2, ua * ua + va * va, ub * ub + vb * vb, h2)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
-                   g00, g01, g10, g11, table, counts, period, nf, nu, eta2, h2, ax, ay):
+                   g00, g01, g10, g11, table, counts, first, period, nf, nu, eta2, h2, ax, ay):
     """The viscous acceleration of fluid particles a < nf from the viscosity operator's ``pair``.
 
-    Fluid-fluid pairs and fluid-wall pairs of no-slip walls (whose particles carry the wall's
-    velocity); slip walls exchange no tangential momentum, so their particles are skipped.
+    Fluid-fluid pairs (the first ``first[a]`` of a row) and fluid-wall pairs of no-slip walls
+    (whose particles carry the wall's velocity and take the mirror density); slip walls
+    exchange no tangential momentum, so their particles add nothing.
     """
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
-        for k in range(counts[a]):
+        for k in range(first[a]):
+            b = table[a, k]
+            tx, ty = _viscous_pair(a, b, rho[b], iso, x, y, vx, vy, m, rho, sdet, g00, g01,
+                                   g10, g11, period, nu, eta2, h2)
+            sx += tx
+            sy += ty
+        for k in range(first[a], counts[a]):
             b = table[a, k]
             rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
             # a slip wall's particle (rho_b < 0) adds nothing: a select, so the loop vectorises
             skip = rho_b < 0.0
-            rho_b = rho[a] if skip else rho_b
-            rx = min_image(x[a] - x[b], period[0])
-            ry = min_image(y[a] - y[b], period[1])
-            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
-                               g11[a], g00[b], g01[b], g10[b], g11[b])
-            ua = g00[a] * rx + g01[a] * ry
-            va = g10[a] * rx + g11[a] * ry
-            ub = g00[b] * rx + g01[b] * ry
-            vb = g10[b] * rx + g11[b] * ry
-            tx, ty = pair(rx, ry, vx[a] - vx[b], vy[a] - vy[b], gx, gy, rho[a], rho_b, m[b],
-                          nu, eta2, ua * ua + va * va, ub * ub + vb * vb, h2)
+            tx, ty = _viscous_pair(a, b, rho[a] if skip else rho_b, iso, x, y, vx, vy, m, rho,
+                                   sdet, g00, g01, g10, g11, period, nu, eta2, h2)
             sx += 0.0 if skip else tx
             sy += 0.0 if skip else ty
         ax[a] = sx
@@ -186,8 +207,8 @@ def max_shift(x, y, x0, y0, period, n):
 
 @nb.njit(cache=True)
 def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, rho, pt, kind,
-                         nx, ny, sdet, g00, g01, g10, g11, table, counts, period, ref_x, ref_y,
-                         half_skin, nf, dvx, dvy):
+                         nx, ny, sdet, g00, g01, g10, g11, table, counts, first, period, ref_x,
+                         ref_y, half_skin, nf, dvx, dvy):
     """Up to ``n_iter`` corrector iterations of the density homogenisation, in compiled code:
 
         x* = x + v dt (fluid; walls are already at xs), rho* (Eq. 1), pt = (rho* - rho0)/rho*^2,
@@ -197,17 +218,26 @@ def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, 
     moved more than half the skin from where the neighbour table was built (the caller rebuilds
     the table at xs and calls again for the rest).
     """
-    n = x.size
+    # the walls' tentative positions do not change within a step: their shift, once
+    walls2 = 0.0
+    for a in range(nf, x.size):
+        dx = min_image(xs[a] - ref_x[a], period[0])
+        dy = min_image(ys[a] - ref_y[a], period[1])
+        walls2 = max(walls2, dx * dx + dy * dy)
     for it in range(n_iter):
-        for a in range(nf):
+        shift2 = walls2
+        for a in range(nf):  # the tentative move and the largest shift, in one sweep
             xs[a] = x[a] + dt * vx[a]
             ys[a] = y[a] + dt * vy[a]
-        if max_shift(xs, ys, ref_x, ref_y, period, n) > half_skin:
+            dx = min_image(xs[a] - ref_x[a], period[0])
+            dy = min_image(ys[a] - ref_y[a], period[1])
+            shift2 = max(shift2, dx * dx + dy * dy)
+        if np.sqrt(shift2) > half_skin:
             return it
         density_pass(w0, iso, xs, ys, m, sdet, g00, g01, g10, g11, table, counts, period, nf, rho)
-        homogenisation_pressure(rho, rho0, pt)
+        homogenisation_pressure(rho, rho0, pt, nf)
         pressure_pass(iso, xs, ys, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, table, counts,
-                      period, nf, c, dvx, dvy)
+                      first, period, nf, c, dvx, dvy)
         for a in range(nf):
             vx[a] += dvx[a]
             vy[a] += dvy[a]

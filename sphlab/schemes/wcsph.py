@@ -221,12 +221,14 @@ class WCSPH(Scheme):
         c2 = self.c * self.c
         EOS[prm.eos](p.rho, self.rho0, c2, prm.gamma, prm.background * self.rho0 * c2, nf, w["pt"])
         st.passes.pressure_pass(st.iso, p.x, p.y, p.m, w["pt"], p.kind, p.nx, p.ny, st.sdet,
-                                *st.g, table, counts, st.period, nf, 1.0, w["ax"], w["ay"])
+                                *st.g, table, counts, st.nl.first, st.period, nf, 1.0,
+                                w["ax"], w["ay"])
         v = st.viscosity
         if v.active and not at_rest:
             h = k.params.h
             st.passes.viscosity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m, p.rho, p.kind, p.noslip,
-                                     st.sdet, *st.g, table, counts, st.period, nf, v.params.nu,
+                                     st.sdet, *st.g, table, counts, st.nl.first, st.period, nf,
+                                     v.params.nu,
                                      v.params.eta2 * h * h, h * h, w["vax"], w["vay"])
             w["ax"] += w["vax"]
             w["ay"] += w["vay"]
@@ -261,7 +263,7 @@ class WCSPH(Scheme):
         table, counts = st.neighbors_at(xs, ys)
         h = self.h_mean
         st.passes.continuity_pass(st.iso, xs, ys, p.vx, p.vy, p.m, p.rho, p.kind, p.nx, p.ny,
-                                  st.sdet, *st.g, table, counts, st.period, nf,
+                                  st.sdet, *st.g, table, counts, st.nl.first, st.period, nf,
                                   prm.delta * h * self.c, DELTA_ETA2 * h * h, w["drho"])
         p.rho[:nf] += dt * w["drho"]
 
