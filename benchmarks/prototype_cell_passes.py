@@ -124,7 +124,7 @@ def main() -> None:
         zero2, z = np.zeros(2), np.zeros(n)
         nl = NeighborList(2 * h, 0.1 * h).allocate(x, y, zero2, zero2)
         g = (np.full(n, 1 / h), z, z, np.full(n, 1 / h))
-        sdet, kind = np.full(n, SIGMA / h ** 2), np.zeros(n, np.int8)
+        sdet = np.full(n, SIGMA / h ** 2)
         pt = np.random.default_rng(0).normal(0.0, 1e-3, n)
         rho, ox, oy = np.empty(n), np.zeros(n), np.zeros(n)
         perm, start, ncx, ncy = sort_cells(x, y, cut)
@@ -139,7 +139,7 @@ def main() -> None:
             median_ms(lambda: nl.update(x, y, zero2, zero2, force=True), reps),
             median_ms(lambda: engine.density_pass(m4_shape(0.0), True, x, y, m, sdet, *g,
                                                   nl.table, nl.counts, zero2, n, rho), reps),
-            median_ms(lambda: engine.pressure_pass(True, x, y, m, pt, kind, z, z, sdet, *g,
+            median_ms(lambda: engine.pressure_pass(True, x, y, m, pt, z, z, sdet, *g,
                                                    nl.table, nl.counts, nl.first, zero2, n, 1.0,
                                                    ox, oy),
                       reps),

@@ -252,7 +252,6 @@ def corrector(x, y, m, h, reps, engine, cref, skin=0.0):
     """D: seconds of one corrector iteration, prototype (sorted table) and the engine's passes,
     both over lists of cutoff (2 + skin) h (the scheme's default skin is 0.3 h)."""
     from sphlab.neighbors import NeighborList
-    from sphlab.particles import FLUID
     from sphlab.specialize import engine_passes
     from sphlab.registry import registries
 
@@ -276,13 +275,13 @@ def corrector(x, y, m, h, reps, engine, cref, skin=0.0):
     nl = NeighborList(2 * h, skin * h).allocate(x, y, origin, period)
     g = (np.full(n, 1 / h), np.zeros(n), np.zeros(n), np.full(n, 1 / h))
     sdet, rho, pt = np.full(n, kernel.sigma / h**2), np.empty(n), np.empty(n)
-    kind, zeros = np.full(n, FLUID, np.int8), np.zeros(n)
+    zeros = np.zeros(n)
     dvx, dvy = np.empty(n), np.empty(n)
 
     def today():
         passes.density_pass(1.0, True, x, y, m, sdet, *g, nl.table, nl.counts, period, n, rho)
         passes.homogenisation_pressure(rho, rho0, pt, n)
-        passes.pressure_pass(True, x, y, m, pt, kind, zeros, zeros, sdet, *g, nl.table,
+        passes.pressure_pass(True, x, y, m, pt, zeros, zeros, sdet, *g, nl.table,
                              nl.counts, nl.first, period, n, c, dvx, dvy)
 
     proto(), today()

@@ -26,6 +26,13 @@ def root() -> Path:
     return Path(os.environ.get("SPHLAB_CACHE_DIR") or Path.home() / ".cache" / "sphlab")
 
 
+def stamp_path() -> Path:
+    """The stamp of this checkout's caches (one per package directory, so that two checkouts
+    on one machine do not clear each other's)."""
+    where = hashlib.sha256(str(PACKAGE).encode()).hexdigest()[:12]
+    return root() / f"source-{where}.key"
+
+
 def source_key() -> str:
     """A hash of every sphlab source file and of the numba version that compiles them."""
     from importlib.metadata import PackageNotFoundError, version
@@ -84,9 +91,7 @@ def _remove(files) -> int:
 def clear() -> int:
     """Delete every compiled-code cache sphlab uses; returns the number of files removed."""
     n = _remove(module_cache_files()) + _remove(specialized_files())
-    stamp = root() / "source.key"
-    if stamp.exists():
-        stamp.unlink()
+    stamp_path().unlink(missing_ok=True)
     return n
 
 
@@ -98,7 +103,7 @@ def ensure_fresh() -> bool:
     """
     if os.environ.get("SPHLAB_KEEP_CACHE"):
         return False
-    stamp = root() / "source.key"
+    stamp = stamp_path()
     key = source_key()
     try:
         if stamp.read_text() == key:

@@ -32,10 +32,10 @@ def _plant(d: Path) -> list[Path]:
 def test_an_edited_source_drops_the_compiled_modules(caches):
     files = _plant(caches)
     (cache.root()).mkdir(parents=True)
-    (cache.root() / "source.key").write_text("written-by-older-sources")
+    cache.stamp_path().write_text("written-by-older-sources")
     assert cache.ensure_fresh() is True
     assert not any(f.exists() for f in files)
-    assert (cache.root() / "source.key").read_text() == cache.source_key()
+    assert cache.stamp_path().read_text() == cache.source_key()
 
 
 def test_unchanged_sources_keep_the_compiled_modules(caches):

@@ -190,7 +190,7 @@ def evaluate(kernel, s, nf, period=(0.0, 0.0), visc=None, iso=None, rho0=1.0):
                    n, rho)
     P.homogenisation_pressure(rho, rho0, pt, n)
     dv = np.zeros((2, nf))
-    P.pressure_pass(iso, x, y, s["m"], pt, s["kind"], s["nx"], s["ny"], sdet, *g, nl.table,
+    P.pressure_pass(iso, x, y, s["m"], pt, s["nx"], s["ny"], sdet, *g, nl.table,
                     nl.counts, nl.first, period, nf, 1.6, dv[0], dv[1])
     acc = np.zeros((2, nf))
     h = kernel.params.h

@@ -196,7 +196,7 @@ def test_continuity_matches_the_time_derivative_of_the_summation_density():
     scheme._summation(st, p.x, p.y)
     drho = np.zeros(nf)
     st.passes.continuity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m,
-                    p.rho, p.kind, p.nx, p.ny, st.sdet, *st.g, st.nl.table, st.nl.counts,
+                    p.rho, p.nx, p.ny, st.sdet, *st.g, st.nl.table, st.nl.counts,
                     st.nl.first, st.period, nf, 0.0, 0.0, drho)
     eps = 1e-5
     rho = []
@@ -233,7 +233,7 @@ def test_delta_sph_term_matches_a_brute_force_sum():
     dhc, eta2 = 0.1 * 1.0 * scheme.c, 0.01
     drho = np.zeros(nf)
     st.passes.continuity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m,
-                    p.rho, p.kind, p.nx, p.ny, st.sdet, *st.g, st.nl.table, st.nl.counts,
+                    p.rho, p.nx, p.ny, st.sdet, *st.g, st.nl.table, st.nl.counts,
                     st.nl.first, st.period, nf, dhc, eta2, drho)
     rx, ry, gx, gy = _m4_grad_brute(p.x, p.y, 16.0)
     rho = p.rho

@@ -69,7 +69,7 @@ class DensityHomogenization(Scheme):
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
         p, pt = st.p, self._work["pt"]
         st.passes.homogenisation_pressure(p.rho, self.rho0, pt, st.nf)
-        st.passes.pressure_pass(st.iso, x, y, p.m, pt, p.kind, p.nx, p.ny, st.sdet, *st.g,
+        st.passes.pressure_pass(st.iso, x, y, p.m, pt, p.nx, p.ny, st.sdet, *st.g,
                                 st.nl.table, st.nl.counts, st.nl.first, st.period, st.nf, c,
                                 out_x, out_y)
 
@@ -97,7 +97,7 @@ class DensityHomogenization(Scheme):
         p, w, nl = st.p, self._work, st.nl
         return st.passes.corrector_iterations(
             st.kernel.shape(0.0), st.iso, n_iter, self.params.dt, self.params.correction,
-            self.rho0, p.x, p.y, vx, vy, xs, ys, p.m, p.rho, w["pt"], p.kind, p.nx, p.ny,
+            self.rho0, p.x, p.y, vx, vy, xs, ys, p.m, p.rho, w["pt"], p.nx, p.ny,
             st.sdet, *st.g, nl.table, nl.counts, nl.first, st.period, nl.ref_x, nl.ref_y,
             max_shift,
             st.nf, w["dvx"], w["dvy"])

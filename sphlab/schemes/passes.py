@@ -16,7 +16,10 @@ that block rebinding them; this file itself is the copy for (m4, normal_only, mo
 
 Wall particles of the scene take part in all sums. In the pair terms a wall particle b takes
 the fluid particle's density (a mirror: rho_b := rho_a), because a wall row's own summation
-density is cut off by the edge of the wall and would pull fluid into the wall.
+density is cut off by the edge of the wall and would pull fluid into the wall. The fluid
+particles are p[:nf]; the neighbour table lists each row's fluid neighbours first (``first``
+of them, ``NeighborList(n_first=nf)``), so a pass sums its fluid and its wall neighbours in
+two loops and never tests a neighbour's kind.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from sphlab.particles import WALL, velocity_partner_rho
+from sphlab.particles import velocity_partner_rho
 from sphlab.space import min_image
 
 # Reassociation in the pair sums, so that they vectorise (not "fast" NaN/inf handling, which the
@@ -70,7 +73,7 @@ def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, peri
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
-def pressure_pass(iso, x, y, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, table, counts,
+def pressure_pass(iso, x, y, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, counts,
                   first, period, nf, c, outx, outy):
     """The symmetric pressure-gradient sum for fluid particles a < nf:
 
@@ -109,7 +112,7 @@ def pressure_pass(iso, x, y, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, tabl
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
-def continuity_pass(iso, x, y, vx, vy, m, rho, kind, nx, ny, sdet,
+def continuity_pass(iso, x, y, vx, vy, m, rho, nx, ny, sdet,
                     g00, g01, g10, g11, table, counts, first, period, nf, dhc, eta2, drho):
     """d rho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab + delta-SPH, for fluid particles a < nf.
 
@@ -206,7 +209,7 @@ def max_shift(x, y, x0, y0, period, n):
 
 
 @nb.njit(cache=True)
-def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, rho, pt, kind,
+def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, rho, pt,
                          nx, ny, sdet, g00, g01, g10, g11, table, counts, first, period, ref_x,
                          ref_y, half_skin, nf, dvx, dvy):
     """Up to ``n_iter`` corrector iterations of the density homogenisation, in compiled code:
@@ -236,7 +239,7 @@ def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, 
             return it
         density_pass(w0, iso, xs, ys, m, sdet, g00, g01, g10, g11, table, counts, period, nf, rho)
         homogenisation_pressure(rho, rho0, pt, nf)
-        pressure_pass(iso, xs, ys, m, pt, kind, nx, ny, sdet, g00, g01, g10, g11, table, counts,
+        pressure_pass(iso, xs, ys, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, counts,
                       first, period, nf, c, dvx, dvy)
         for a in range(nf):
             vx[a] += dvx[a]

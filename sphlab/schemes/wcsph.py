@@ -220,7 +220,7 @@ class WCSPH(Scheme):
             self._summation(st, p.x, p.y)
         c2 = self.c * self.c
         EOS[prm.eos](p.rho, self.rho0, c2, prm.gamma, prm.background * self.rho0 * c2, nf, w["pt"])
-        st.passes.pressure_pass(st.iso, p.x, p.y, p.m, w["pt"], p.kind, p.nx, p.ny, st.sdet,
+        st.passes.pressure_pass(st.iso, p.x, p.y, p.m, w["pt"], p.nx, p.ny, st.sdet,
                                 *st.g, table, counts, st.nl.first, st.period, nf, 1.0,
                                 w["ax"], w["ay"])
         v = st.viscosity
@@ -262,7 +262,7 @@ class WCSPH(Scheme):
         ys[:] = p.y + 0.5 * dt * p.vy
         table, counts = st.neighbors_at(xs, ys)
         h = self.h_mean
-        st.passes.continuity_pass(st.iso, xs, ys, p.vx, p.vy, p.m, p.rho, p.kind, p.nx, p.ny,
+        st.passes.continuity_pass(st.iso, xs, ys, p.vx, p.vy, p.m, p.rho, p.nx, p.ny,
                                   st.sdet, *st.g, table, counts, st.nl.first, st.period, nf,
                                   prm.delta * h * self.c, DELTA_ETA2 * h * h, w["drho"])
         p.rho[:nf] += dt * w["drho"]
