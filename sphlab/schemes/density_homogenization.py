@@ -55,15 +55,16 @@ class DensityHomogenization(Scheme):
         self._work.update({k: np.zeros(nf) for k in ("vx", "vy", "dvx", "dvy", "ax", "ay")})
 
     def density(self, st, x, y) -> None:
-        """Summation density of the fluid particles at positions (x, y), into st.p.rho.
+        """Summation density of every particle at positions (x, y), into st.p.rho.
 
-        Wall particles take the fluid particle's density in every pair term (a mirror), so
-        their own summation density is never needed.
+        The pair terms never read a wall particle's own density (it takes the fluid
+        particle's, a mirror), so the corrector iterations sum the fluid only; this once-a-step
+        density includes the walls so that snapshots show their summation density too.
         """
         p, k = st.p, st.kernel
         table, counts = st.neighbors_at(x, y)
         st.passes.density_pass(k.shape(0.0), st.iso, x, y, p.m, st.sdet, *st.g, table, counts,
-                               st.period, st.nf, p.rho)
+                               st.period, len(p), p.rho)
 
     def correct(self, st, x, y, c, out_x, out_y) -> None:
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
