@@ -3,7 +3,8 @@
 #
 #   sphlab study studies/elliptic_f.yaml --out results/elliptic_f
 #
-# 28 runs, 11 minutes on 2 cores (a parabolic run of 48 000 steps costs 40-140 s); docs/elliptic_f/
+# 28 runs, 6 minutes on 2 cores with sphlab 0.2.0 (a parabolic run of 48 000 steps costs
+# 25-110 s); docs/elliptic_f/
 name: elliptic_f
 description: >
   nu_num of the inviscid parabolic channel (t = 2400) and of the free vortex in the annulus

@@ -4,7 +4,7 @@
 #
 #   sphlab study studies/scene_size.yaml --out results/scene_size
 #
-# 51 points (48 distinct runs): 2.5 minutes on 2 cores (the largest scenes dominate); docs/scene_size/
+# 51 points (48 distinct runs): 2 minutes on 2 cores (the largest scenes dominate); docs/scene_size/
 # The periodic length must hold the kernel support and the neighbour skin twice (>= 4.6 for M4).
 name: scene_size
 description: >

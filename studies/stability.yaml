@@ -6,7 +6,7 @@
 #
 # 94 runs: 40 of the circular kernel and 54 of the elliptic one (a circular run costs ~1 s at
 # dt = 0.25, an elliptic one 2-5 s; smaller dt and larger N cost proportionally more, unstable
-# runs stop early). 5.5 minutes on one worker; results in docs/stability/
+# runs stop early). 1.5 minutes on 2 cores (0.2.0); results in docs/stability/
 # The stability monitor (run.monitor) ends a run that blows up, turns noisy or loses particles
 # through a wall: status 'unstable', with the reason, in results.csv and report.md.
 name: stability

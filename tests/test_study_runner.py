@@ -227,3 +227,32 @@ def test_two_studies_in_one_directory_at_once_are_refused(tmp_path):
         with pytest.raises(UserError, match="another study is running"):
             with Store(tmp_path).lock():
                 pass
+
+
+def test_stability_map_ticks_only_the_cases_it_draws(tmp_path, monkeypatch):
+    """A case that sweeps neither map axis is left out of the map, and so are its values
+    from the axis labels (a 'fixed' tick with no marker, before)."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from sphlab.study import figures
+
+    df = pd.DataFrame({
+        "case": ["annulus"] * 4 + ["channel"] * 2,
+        "orientation.name": ["mean_flow", "mean_flow", "scene", "scene", "fixed", "fixed"],
+        "seed": [0, 1, 0, 1, 0, 1],
+        "status": ["unstable", "unstable", "ok", "unstable", "ok", "ok"],
+    })
+    seen = {}
+
+    def keep(fig, path):
+        ax = fig.axes[0]
+        seen["y"] = [t.get_text() for t in ax.get_yticklabels()]
+        seen["points"] = sum(len(c.get_offsets()) for c in ax.collections)
+        plt.close(fig)
+
+    monkeypatch.setattr(figures, "_save", keep)
+    opts = type("Opts", (), {"x": "seed", "y": "orientation.name", "missing": 0.0})()
+    assert figures.stability_map(df, ["orientation.name", "seed"], opts, tmp_path)
+    assert seen["y"] == ["mean_flow", "scene"]
+    assert seen["points"] == 4  # one marker per (seed, orientation) cell of the annulus

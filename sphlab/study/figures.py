@@ -128,20 +128,22 @@ def _axis(df: pd.DataFrame, col: str, missing: float) -> tuple[pd.Series, list |
     return values.fillna(missing), None
 
 
-def _map_cases(d: pd.DataFrame) -> pd.DataFrame:
+def _map_cases(d: pd.DataFrame, x: str, y: str) -> pd.DataFrame:
     """The cases that sweep both map axes, or else those that sweep one."""
-    n = d.groupby("case")[["_x", "_y"]].transform(lambda v: v.nunique())
-    both = d[(n["_x"] > 1) & (n["_y"] > 1)]
-    return both if not both.empty else d[(n["_x"] > 1) | (n["_y"] > 1)]
+    n = d.groupby("case")[[x, y]].transform(lambda v: v.nunique(dropna=False))
+    both = d[(n[x] > 1) & (n[y] > 1)]
+    return both if not both.empty else d[(n[x] > 1) | (n[y] > 1)]
 
 
 def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stability_map.png") -> list:
     if opts.x not in df.columns or opts.y not in df.columns:
         return []
-    (x, xcats), (y, ycats) = _axis(df, opts.x, opts.missing), _axis(df, opts.y, opts.missing)
-    d = _map_cases(df.assign(_x=x, _y=y))
+    d = _map_cases(df, opts.x, opts.y)
     if d.empty:
         return []
+    # the axes of the cases drawn, so that no tick names a value none of them has
+    (x, xcats), (y, ycats) = _axis(d, opts.x, opts.missing), _axis(d, opts.y, opts.missing)
+    d = d.assign(_x=x, _y=y)
     groups = series_columns(d, swept, exclude=("seed", opts.x, opts.y))
     panels = list(d.groupby(groups, dropna=False)) if groups else [((), d)]
     panels = panels[:6]
