@@ -220,7 +220,11 @@ class LocalExecutor:
         finally:
             if not clean:  # interrupted: stop now, not after the runs in flight
                 _kill_workers(lanes)
-                for _, job in running.values():
+                # Every job, not only those in `running`: the signal may land between a submit
+                # and its entry in `running`, and that run's worker may have begun its
+                # directory. The workers are dead and the store is locked, so no one else
+                # writes these; a published run has no temporary directory left.
+                for job in jobs:
                     _discard_partial(job)
             for pool in lanes:
                 if pool is not None:
