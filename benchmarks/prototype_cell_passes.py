@@ -27,35 +27,14 @@ import time
 import numba as nb
 import numpy as np
 
+from prototype_sorted import sort_by_cell  # the counting sort of prototype A (same folder)
+
 from sphlab import bench
 from sphlab.kernels.m4 import m4_dshape, m4_shape
 from sphlab.neighbors import NeighborList
 from sphlab.schemes import passes as engine
 
 SIGMA = 10.0 / (7.0 * np.pi)
-
-
-@nb.njit(cache=True)
-def sort_cells(x, y, width):
-    """Counting sort into square cells of side `width`, numbered row by row along x."""
-    n = x.size
-    x0, y0 = x.min(), y.min()
-    ncx = int((x.max() - x0) / width) + 1
-    ncy = int((y.max() - y0) / width) + 1
-    cell = np.empty(n, np.int64)
-    start = np.zeros(ncx * ncy + 1, np.int64)
-    for i in range(n):
-        c = int((y[i] - y0) / width) * ncx + int((x[i] - x0) / width)
-        cell[i] = c
-        start[c + 1] += 1
-    for c in range(ncx * ncy):
-        start[c + 1] += start[c]
-    fill = start[:-1].copy()
-    perm = np.empty(n, np.int64)
-    for i in range(n):
-        perm[fill[cell[i]]] = i
-        fill[cell[i]] += 1
-    return perm, start, ncx, ncy
 
 
 @nb.njit(cache=True, fastmath={"reassoc"})
@@ -127,13 +106,12 @@ def main() -> None:
         sdet = np.full(n, SIGMA / h ** 2)
         pt = np.random.default_rng(0).normal(0.0, 1e-3, n)
         rho, ox, oy = np.empty(n), np.zeros(n), np.zeros(n)
-        perm, start, ncx, ncy = sort_cells(x, y, cut)
-        xs, ys, ms, pts = x[perm], y[perm], m[perm], pt[perm]
+        perm, start, ncx, ncy, xs, ys, ms = sort_by_cell(x, y, m, cut)
+        pts = pt[perm]
         rs, sx, sy = np.empty(n), np.zeros(n), np.zeros(n)
 
         def sort_gather():
-            p = sort_cells(x, y, cut)[0]
-            return x[p], y[p], m[p], pt[p]
+            return pt[sort_by_cell(x, y, m, cut)[0]]
 
         row = [
             median_ms(lambda: nl.update(x, y, zero2, zero2, force=True), reps),

@@ -98,32 +98,40 @@ def _axis_span(n):
     return 0, n, True
 
 
+@nb.njit(cache=True, inline="always")
+def _neighbour_cell(d, c, n, every, period):
+    """Cell c + d along an axis of n cells (d itself when ``every``): (index, in the grid,
+    wrapped). An open axis has no cells beyond its edges; a periodic one wraps."""
+    u = d if every else c + d
+    if 0 <= u < n:
+        return u, True, False
+    if period <= 0.0:
+        return u, False, False
+    return u % n, True, True
+
+
 @nb.njit(cache=True)
 def _stencil_runs(cx, cy, ncell, period, start, lo, hi):
     """The cells around (cx, cy) as runs [lo, hi) of the cell-sorted order, in (dx, dy) order.
 
-    Returns (number of runs, plain): ``plain`` is True when no run wrapped around a periodic
-    axis of 4 or more cells, so that r_a - r_b is already the minimum image for every
-    candidate (|r| < 2 cell widths <= period / 2). Runs that are contiguous are merged.
+    Returns (number of runs, plain): ``plain`` is True when no run wraps around a periodic
+    axis and every periodic axis has 4 or more cells, so that r_a - r_b is already the minimum
+    image for every candidate (|r| < 2 cell widths <= period / 2). Contiguous runs are merged.
     """
     ax0, ax1, axall = _axis_span(ncell[0])
     ay0, ay1, ayall = _axis_span(ncell[1])
     plain = ((period[0] <= 0.0 or ncell[0] >= 4) and (period[1] <= 0.0 or ncell[1] >= 4))
     nr = 0
     for dx in range(ax0, ax1):
-        ux = dx if axall else cx + dx
-        if ux < 0 or ux >= ncell[0]:
-            if period[0] <= 0.0:
-                continue
-            ux %= ncell[0]
-            plain = False
+        ux, inside_x, wrapped_x = _neighbour_cell(dx, cx, ncell[0], axall, period[0])
+        if not inside_x:
+            continue
+        plain = plain and not wrapped_x
         for dy in range(ay0, ay1):
-            uy = dy if ayall else cy + dy
-            if uy < 0 or uy >= ncell[1]:
-                if period[1] <= 0.0:
-                    continue
-                uy %= ncell[1]
-                plain = False
+            uy, inside_y, wrapped_y = _neighbour_cell(dy, cy, ncell[1], ayall, period[1])
+            if not inside_y:
+                continue
+            plain = plain and not wrapped_y
             c = ux * ncell[1] + uy
             if start[c + 1] == start[c]:
                 continue
@@ -147,7 +155,6 @@ def _fill(x, y, period, radius, order, start, ncell, table, counts, first, n_fir
     others; each group in cell order, and within a cell in index order, whichever path a cell
     takes, so a table is the same for the same particles.
     """
-    n = x.size
     cap = table.shape[1]
     r2 = radius * radius
     q2 = qmax * qmax

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 import pytest
 from pydantic import ValidationError
 
+from quadrature import grid_integral
 from sphlab.kernels.elliptic import EllipticKernel
 from sphlab.kernels.m4 import M4Kernel
 from sphlab.kernels.tensor import grad_w_g, tensor_arrays, w_g
@@ -75,18 +75,6 @@ def test_f0_is_the_circular_m4():
 # W and grad W
 
 
-@nb.njit
-def _grid_integral(shape, sigma_det, g00, g01, g10, g11, half, d):
-    n = int(2.0 * half / d) + 1
-    total = 0.0
-    for i in range(n):
-        rx = -half + (i + 0.5) * d
-        for j in range(n):
-            ry = -half + (j + 0.5) * d
-            total += w_g(shape, sigma_det, rx, ry, g00, g01, g10, g11)
-    return total * d * d
-
-
 CASES = [("sqrt", f) for f in np.round(np.arange(0.0, 0.91, 0.1), 2)] + [
     ("linear", f) for f in (0.3, 0.6, 0.8)]
 
@@ -97,7 +85,7 @@ def test_integrates_to_one(rule, f, theta):
     """Midpoint quadrature in world coordinates over a box holding the rotated support."""
     k = elliptic(float(f), 1.0, rule)
     a, b = k.axes()
-    total = _grid_integral(k.shape, k.sigma / (a * b), *tensor(k, theta), 2.02 * a, b / 40)
+    total = grid_integral(k.shape, k.sigma / (a * b), *tensor(k, theta), 2.02 * a, b / 40)
     assert total == pytest.approx(1.0, abs=2e-4)
 
 

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 import pytest
 from scipy import integrate
 
+from quadrature import grid_integral
 from sphlab.kernels.m4 import M4Kernel, m4_dshape, m4_shape
 from sphlab.kernels.tensor import grad_w_g, tensor_arrays, w_g
 
@@ -26,19 +26,6 @@ def reference_w(q):
     if q < 2.0:
         return 0.25 * (2.0 - q) ** 3
     return 0.0
-
-
-@nb.njit
-def _grid_integral(shape, sigma_det, g00, g01, g10, g11, half, n):
-    """Midpoint sum of W over the square [-half, half]^2 with n x n cells."""
-    d = 2.0 * half / n
-    total = 0.0
-    for i in range(n):
-        rx = -half + (i + 0.5) * d
-        for j in range(n):
-            ry = -half + (j + 0.5) * d
-            total += w_g(shape, sigma_det, rx, ry, g00, g01, g10, g11)
-    return total * d * d
 
 
 def test_plugin_constants():
@@ -70,7 +57,8 @@ def test_radial_integral_is_one(h):
 @pytest.mark.parametrize("h", [0.7, 1.0, 1.6])
 def test_circular_tensor_kernel_integrates_to_one(h):
     """The same through w_g with G = I/h and sigma det(G) = sigma/h^2, on a 2-D grid."""
-    total = _grid_integral(m4_shape, SIGMA / h ** 2, 1.0 / h, 0.0, 0.0, 1.0 / h, 2.2 * h, 400)
+    total = grid_integral(m4_shape, SIGMA / h ** 2, 1.0 / h, 0.0, 0.0, 1.0 / h, 2.2 * h,
+                          4.4 * h / 400)
     assert total == pytest.approx(1.0, abs=2e-5)
 
 
@@ -83,7 +71,7 @@ def test_elliptic_kernel_integrates_to_one(theta, f, h):
     g = [float(c[0]) for c in tensor_arrays(np.array([theta]), a, b)]
     det = g[0] * g[3] - g[1] * g[2]
     assert det == pytest.approx(1.0 / (a * b))
-    total = _grid_integral(m4_shape, SIGMA * det, *g, 2.05 * a, 700)
+    total = grid_integral(m4_shape, SIGMA * det, *g, 2.05 * a, 4.1 * a / 700)
     assert total == pytest.approx(1.0, abs=1e-4)
 
 

@@ -107,11 +107,7 @@ class DensityHomogenization(Scheme):
         """One time step; ``at_rest`` (the relaxation) drops explicit terms and stops the walls."""
         prm, p, nf, w = self.params, st.p, st.nf, self._work
         dt = prm.dt
-        if at_rest:
-            p.vx[nf:] = 0.0
-            p.vy[nf:] = 0.0
-        else:
-            st.scene.set_walls(st, st.t + dt)
+        self.set_walls(st, st.t + dt, at_rest)
         st.neighbors_at(p.x, p.y)
         st.orientation.update(st)
         st.update_tensor()

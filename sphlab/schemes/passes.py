@@ -57,6 +57,16 @@ def pair_grad(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
     return sym_grad(dshape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3)
 
 
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period):
+    """r_ab = r_a - r_b under the minimum image, and grad_a W_ab: (rx, ry, gx, gy)."""
+    rx = min_image(x[a] - x[b], period[0])
+    ry = min_image(y[a] - y[b], period[1])
+    gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
+                       g11[a], g00[b], g01[b], g10[b], g11[b])
+    return rx, ry, gx, gy
+
+
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
                  n, rho):
@@ -90,19 +100,13 @@ def pressure_pass(iso, x, y, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, cou
         sy = 0.0
         for k in range(first[a]):
             b = table[a, k]
-            rx = min_image(x[a] - x[b], period[0])
-            ry = min_image(y[a] - y[b], period[1])
-            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
-                               g11[a], g00[b], g01[b], g10[b], g11[b])
+            rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
             f = m[b] * (pt[a] + pt[b])
             sx += f * gx
             sy += f * gy
         for k in range(first[a], counts[a]):
             b = table[a, k]
-            rx = min_image(x[a] - x[b], period[0])
-            ry = min_image(y[a] - y[b], period[1])
-            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
-                               g11[a], g00[b], g01[b], g10[b], g11[b])
+            rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
             f = m[b] * (pt[a] + pt[a])
             wx, wy = project(f * gx, f * gy, nx[b], ny[b])
             sx += wx
@@ -125,20 +129,14 @@ def continuity_pass(iso, x, y, vx, vy, m, rho, nx, ny, sdet,
         d = 0.0
         for k in range(first[a]):
             b = table[a, k]
-            rx = min_image(x[a] - x[b], period[0])
-            ry = min_image(y[a] - y[b], period[1])
-            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
-                               g00[b], g01[b], g10[b], g11[b])
+            rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
             s += m[b] * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy)
             if dhc > 0.0:
                 d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
                       / (rx * rx + ry * ry + eta2))
         for k in range(first[a], counts[a]):
             b = table[a, k]
-            rx = min_image(x[a] - x[b], period[0])
-            ry = min_image(y[a] - y[b], period[1])
-            gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
-                               g00[b], g01[b], g10[b], g11[b])
+            rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
             px, py = project(gx, gy, nx[b], ny[b])
             s += m[b] * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py)
         drho[a] = s + dhc * d
@@ -154,10 +152,7 @@ def homogenisation_pressure(rho, rho0, pt, n):
 @nb.njit(cache=True, inline="always", fastmath=FAST)
 def _viscous_pair(a, b, rho_b, iso, x, y, vx, vy, m, rho, sdet, g00, g01, g10, g11, period,
                   nu, eta2, h2):
-    rx = min_image(x[a] - x[b], period[0])
-    ry = min_image(y[a] - y[b], period[1])
-    gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
-                       g11[a], g00[b], g01[b], g10[b], g11[b])
+    rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
     ua = g00[a] * rx + g01[a] * ry
     va = g10[a] * rx + g11[a] * ry
     ub = g00[b] * rx + g01[b] * ry

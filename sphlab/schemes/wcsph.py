@@ -270,13 +270,9 @@ class WCSPH(Scheme):
     def step(self, st, at_rest: bool = False) -> None:
         """One kick-drift-kick step; ``at_rest`` (the relaxation) stops the walls and drops the
         viscous and scene terms, and always uses the summation density."""
-        prm, p, nf = self.params, st.p, st.nf
+        prm, p = self.params, st.p
         dt = prm.dt
-        if at_rest:
-            p.vx[nf:] = 0.0
-            p.vy[nf:] = 0.0
-        else:
-            st.scene.set_walls(st, st.t + dt)
+        self.set_walls(st, st.t + dt, at_rest)
         if not self._fresh:
             self._forces(st, at_rest)
         self._kick(st, 0.5 * dt, at_rest)

@@ -34,6 +34,8 @@ STATUS_STYLE = {"ok": ("o", "tab:green"), "unstable": ("X", "tab:orange"),
 
 
 def _save(fig, path: Path) -> None:
+    """Lay the figure out, write it atomically and close it."""
+    fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=110)
@@ -70,7 +72,6 @@ def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     ax.set_title(f"effective viscosity against {opts.x}", fontsize=10)
     if groups or not bad.empty:
         ax.legend(fontsize=7)
-    fig.tight_layout()
     _save(fig, out / "nu_eff_vs_f.png")
     return [("nu_eff_vs_f.png", f"{opts.metric} against {opts.x}; dashed: exact (1); error bars: "
                                 "spread over seeds")]
@@ -111,7 +112,6 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     ax.set_ylabel(f"|{opts.metric} - {opts.target:g}|")
     ax.set_title("cost against accuracy", fontsize=10)
     ax.legend(fontsize=6)
-    fig.tight_layout()
     _save(fig, out / "speed_accuracy.png")
     return [("speed_accuracy.png", f"{opts.cost} against |{opts.metric} - {opts.target:g}| for "
                                    "the runs that finished; circled: the Pareto front")]
@@ -163,7 +163,6 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
         ax.set_ylabel(opts.y)
         ax.set_title(label(sub.iloc[0], groups) if groups else "status", fontsize=8)
         ax.legend(fontsize=7)
-    fig.tight_layout()
     _save(fig, out / name)
     return [(name, f"status over {opts.x} and {opts.y} (the worst over seeds and other runs in a "
                    "cell)")]
@@ -233,7 +232,6 @@ def _evolution_panels(store, rows, cols, coord, opts, out, name, caption, solid_
     if not drawn:
         plt.close(fig)
         return []
-    fig.tight_layout()
     _save(fig, out / name)
     return [(name, caption)]
 
@@ -281,7 +279,6 @@ def fig10(store, df, swept, opts, out):
     ax.set_ylabel("y")
     ax.set_title("inviscid parabolic flow: u(y) at the last sample", fontsize=9)
     ax.legend(fontsize=6)
-    fig.tight_layout()
     _save(fig, out / "fig10_parabolic.png")
     return [("fig10_parabolic.png", "parabolic inviscid flow: u(y) at the last sample against the "
                                     "initial profile (paper Fig. 10)")]
@@ -349,7 +346,6 @@ def fig12(store, df, swept, opts, out):
     ax.set_ylabel("delta (u = 0.01 U)")
     ax.set_title("Rayleigh flow: boundary-layer thickness", fontsize=9)
     ax.legend(fontsize=6, loc="lower right")
-    fig.tight_layout()
     _save(fig, out / "fig12_delta_t.png")
     return [("fig12_delta_t.png", "Rayleigh flow: boundary-layer thickness delta(0.01 U) against t, "
                                   "solid: theory 3.6428 sqrt(nu t) (paper Fig. 12)")]
@@ -386,7 +382,6 @@ def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
     ax.set_ylabel("delta at the last sample")
     ax.set_title("Rayleigh flow: boundary-layer thickness against f", fontsize=9)
     ax.legend(fontsize=6)
-    fig.tight_layout()
     _save(fig, out / "fig13_delta_f.png")
     return [("fig13_delta_f.png", "Rayleigh flow: delta(0.01 U) at the last sample against the "
                                   "flattening f; line: theory (paper Fig. 13)")]
