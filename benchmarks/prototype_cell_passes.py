@@ -118,7 +118,7 @@ def main() -> None:
             median_ms(lambda: engine.density_pass(m4_shape(0.0), True, x, y, m, sdet, *g,
                                                   nl.table, nl.counts, zero2, n, rho), reps),
             median_ms(lambda: engine.pressure_pass(True, x, y, m, pt, z, z, sdet, *g,
-                                                   nl.table, nl.counts, nl.first, zero2, n, 1.0,
+                                                   nl.table, nl.counts, nl.first, zero2, n, 1.0, False,
                                                    ox, oy),
                       reps),
             median_ms(sort_gather, reps),

@@ -282,7 +282,7 @@ def corrector(x, y, m, h, reps, engine, cref, skin=0.0):
         passes.density_pass(1.0, True, x, y, m, sdet, *g, nl.table, nl.counts, period, n, rho)
         passes.homogenisation_pressure(rho, rho0, pt, n)
         passes.pressure_pass(True, x, y, m, pt, zeros, zeros, sdet, *g, nl.table,
-                             nl.counts, nl.first, period, n, c, dvx, dvy)
+                             nl.counts, nl.first, period, n, c, False, dvx, dvy)
 
     proto(), today()
     diff = np.max(np.abs(dvx_s - dvx[perm]) + np.abs(dvy_s - dvy[perm])) / np.max(np.abs(dvx))

@@ -6,7 +6,7 @@ scheme:
   name: density_homogenization
   dt: 0.05
   iterations: 4
-  correction: 8.0
+  bound_fraction: 0.22   # C at 0.22 of its linear stability bound (C dt = 0.39 for M4, N = 4)
 kernel:
   name: elliptic
   f: 0.5

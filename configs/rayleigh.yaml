@@ -5,7 +5,7 @@ scheme:
   name: density_homogenization
   dt: 0.25
   iterations: 4
-  correction: 1.6
+  bound_fraction: 0.22   # C at 0.22 of its linear stability bound (C dt = 0.39 for M4, N = 4)
 kernel:
   name: m4
 wall_model:

@@ -98,9 +98,12 @@ def _cmd_run(args) -> int:
             out.rmdir()
         raise here(exc) from None
     print(json.dumps({k: metrics.get(k) for k in (
-        "status", "status_reason", "n_particles", "n_steps", "wall_time_s", "compile_time_s",
-        "particle_steps_per_s", "nu_eff_ratio", "nu_delta_ratio", "nu_num",
-        "velocity_retention") if k in metrics}, indent=2))
+        "status", "status_reason", "n_particles", "n_steps", "loop_time_s", "wall_time_s",
+        "particle_steps_per_s", "nu_eff_ratio", "nu_eff_ratio_fixed_offset", "wall_offset",
+        "nu_flux_ratio", "nu_delta_ratio", "nu_num", "velocity_retention",
+        "amplitude_loss_early") if k in metrics}, indent=2))
+    for warning in metrics.get("warnings", []):  # what this run could not measure
+        print(f"warning: {warning}", file=sys.stderr)
     return 0 if metrics.get("status") != "failed" else 1
 
 

@@ -2,13 +2,19 @@
 
 Cheap checks (non-finite values, runaway speed, the density error of the last corrector
 iteration) run every step; the ones that need a profile (particles through walls, profile noise)
-run at every sample.
+run at every sample. After the measures, a viscous flow whose layers no longer exchange
+momentum (every viscosity estimate far below nu) is 'decoupled': it ran, but it is no flow.
 """
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
+
+# The metrics a scene reports as nu_estimate / nu (nu_eff_ratio, nu_delta_ratio, ...).
+VISCOSITY_RATIO = re.compile(r"^nu_[a-z_]*ratio[a-z_]*$")
 
 
 class MonitorParams(BaseModel):
@@ -22,6 +28,9 @@ class MonitorParams(BaseModel):
     max_escaped: int = Field(0, ge=0)
     # Profile noise: rms second difference of the sampled profile / sqrt(6), over U.
     max_noise: float = Field(0.05, gt=0)
+    # A viscous flow whose every viscosity estimate is below this fraction of nu is
+    # 'decoupled' (the minor axis of a flattened kernel no longer reaches the next layer).
+    min_viscosity_ratio: float = Field(0.2, ge=0)
 
 
 def profile_noise(u: np.ndarray, U: float) -> float:
@@ -38,11 +47,11 @@ class Unstable(Exception):
 
 
 class StabilityMonitor:
-    def __init__(self, params: MonitorParams, speed_ref: float, rho0: float):
+    def __init__(self, params: MonitorParams, speed_ref: float, rho0: float = 1.0):
         self.params = params
         self.vmax = params.max_speed * speed_ref
         self.U = speed_ref
-        self.rho0 = rho0
+        self.rho0 = rho0  # the scheme's target density, known once it is prepared
 
     def every_step(self, st) -> None:
         vx, vy = st.p.vx[: st.nf], st.p.vy[: st.nf]
@@ -63,3 +72,15 @@ class StabilityMonitor:
             raise Unstable(f"{row['escaped']} fluid particles crossed a wall by t = {st.t:g}")
         if row["noise"] > p.max_noise:
             raise Unstable(f"profile noise {row['noise']:.3g} exceeds {p.max_noise:g} at t = {st.t:g}")
+
+    def decoupled(self, metrics: dict) -> str:
+        """Why a finished run is no flow, or '': every viscosity estimate it has (a metric
+        nu_*ratio*) below ``min_viscosity_ratio``, with none of them above."""
+        ratios = {k: v for k, v in metrics.items() if VISCOSITY_RATIO.match(k)
+                  and isinstance(v, float) and np.isfinite(v)}
+        bound = self.params.min_viscosity_ratio
+        if not ratios or max(ratios.values()) >= bound:
+            return ""
+        shown = ", ".join(f"{k} {v:.2g}" for k, v in sorted(ratios.items()))
+        return (f"decoupled: every viscosity estimate is below {bound:g} nu ({shown}): the "
+                f"particle layers no longer exchange momentum")

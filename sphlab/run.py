@@ -122,8 +122,8 @@ def simulate(cfg, progress=None) -> RunResult:
     scheme, scene = plugins["scheme"], plugins["scene"]
     plan = _plan(cfg, scene, scheme.dt)
     res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__})
-    st, timing = None, {"compile": 0.0, "loop": 0.0}
-    t0 = time.perf_counter()
+    st, clock = None, _Clock()
+    monitor = StabilityMonitor(cfg.run.monitor, scene.reference_speed())
     try:
         p, nf, domain = scene.build(plugins["kernel"], np.random.default_rng(cfg.seed))
         res.metrics.update(n_particles=int(nf), n_wall_particles=int(len(p) - nf))
@@ -131,7 +131,7 @@ def simulate(cfg, progress=None) -> RunResult:
         skin = {"skin": scheme.params.skin} if hasattr(scheme.params, "skin") else {}
         st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
                    plugins["orientation"], scene, **skin)
-        _advance(cfg, scheme, st, plan, res, timing, progress)
+        _advance(cfg, scheme, st, plan, res, clock, monitor, progress)
     except Unstable as exc:
         res.metrics.update(status="unstable", status_reason=str(exc))
     except UserError:
@@ -139,33 +139,71 @@ def simulate(cfg, progress=None) -> RunResult:
     except Exception as exc:  # a plugin's bug must not take a study down with it
         res.metrics.update(status="failed", status_reason=f"{type(exc).__name__}: {exc}")
         res.traceback = traceback.format_exc()
-    wall = time.perf_counter() - t0
-    loop_s = timing["loop"] or (wall - timing["compile"])
     steps = st.step if st is not None else 0
     nf = st.nf if st is not None else 0
     res.metrics.update({
         "n_steps": int(steps), "t_end": float(st.t if st is not None else 0.0), "dt": scheme.dt,
-        "wall_time_s": wall - timing["compile"], "compile_time_s": timing["compile"],
-        "particle_steps_per_s": (nf * steps / loop_s) if loop_s > 0 and steps else 0.0,
         "neighbor_rebuilds": st.stats["rebuilds"] if st is not None else 0,
     })
-    _finish(res, scene, plugins["viscosity"].nu)
+    _finish(res, scene, plugins["viscosity"].nu, monitor)
+    res.metrics.update(clock.metrics(nf * steps))  # the whole run, the measures included
     return res
 
 
-def _advance(cfg, scheme, st, plan, res, timing, progress) -> None:
+class _Clock:
+    """Where a run's time goes. ``wall_time_s`` is the whole run; ``relax_time_s`` and
+    ``loop_time_s`` are the relaxation and the time loop without the compile (or cache-load)
+    time of their first steps, which is ``compile_time_s`` (a first step's excess over the steps
+    after it); ``setup_time_s`` is the rest: building the scene, the first sample, the measures,
+    and on a cold cache the compilation of everything the steps do not compile (the neighbour
+    search, the diagnostics). ``particle_steps_per_s`` is the time loop's rate, so that the
+    cost of a method never includes compilation."""
+
+    FIRST = 5  # loop steps timed one by one
+
+    def __init__(self):
+        self.t0 = time.perf_counter()
+        self.compile = self.relax = self.loop = 0.0
+
+    @staticmethod
+    def excess(first: list) -> float:
+        """The first step's time over the median of the next ones: its compile time."""
+        return max(first[0] - float(np.median(first[1:])), 0.0) if len(first) >= 2 else 0.0
+
+    def metrics(self, particle_steps: int) -> dict:
+        wall = time.perf_counter() - self.t0
+        return {"wall_time_s": wall, "compile_time_s": float(self.compile),
+                "relax_time_s": float(self.relax), "loop_time_s": float(self.loop),
+                "setup_time_s": wall - self.compile - self.relax - self.loop,
+                "particle_steps_per_s": particle_steps / self.loop if self.loop > 0 else 0.0}
+
+
+def _relax(scheme, st, steps: int, clock: _Clock) -> None:
+    """Relax in three calls, a first step, a second one and the rest (as sphlab always has, so
+    that results do not depend on the timing); the first step's excess is compile time."""
+    t = [time.perf_counter()]
+    for n in (min(steps, 1), min(max(steps - 1, 0), 1), max(steps - 2, 0)):
+        scheme.relax(st, n)
+        t.append(time.perf_counter())
+    first, second, rest = np.diff(t)
+    after = [second] + ([rest / (steps - 2)] if steps > 2 else [])
+    excess = _Clock.excess([first] + after) if steps >= 2 else 0.0
+    clock.compile += excess
+    clock.relax = t[-1] - t[0] - excess
+
+
+def _advance(cfg, scheme, st, plan, res, clock, monitor, progress) -> None:
     """Relax, set the initial flow, and step to the end, sampling and monitoring on the way."""
     U = st.scene.reference_speed()
     scheme.prepare(st)
-    monitor = StabilityMonitor(cfg.run.monitor, U, scheme.rho0)
-    relax = getattr(scheme.params, "relax_steps", 0)
+    res.metrics.update(scheme.describe(st))
+    monitor.rho0 = scheme.rho0
     # Relax with the kernel axes the flow will give them: otherwise an orientation strategy
     # turns every axis at once at t = 0, and the relaxed density no longer holds.
     st.scene.initial_velocity(st.p, st.nf)
     st.orientation.initialize(st)
     st.update_tensor()
-    timing["compile"] += _timed_first_steps(lambda: scheme.relax(st, 1), min(relax, 2))
-    scheme.relax(st, max(relax - 2, 0))
+    _relax(scheme, st, getattr(scheme.params, "relax_steps", 0), clock)
     st.scene.initial_velocity(st.p, st.nf)
     _record(st, scheme, res, U)
     t_loop = time.perf_counter()
@@ -173,7 +211,7 @@ def _advance(cfg, scheme, st, plan, res, timing, progress) -> None:
     for k in range(1, plan.n_steps + 1):
         ts = time.perf_counter()
         scheme.step(st)
-        if k <= 2:
+        if k <= clock.FIRST:
             first.append(time.perf_counter() - ts)
         monitor.every_step(st)
         if k % plan.sample_stride == 0 or k == plan.n_steps:
@@ -182,10 +220,9 @@ def _advance(cfg, scheme, st, plan, res, timing, progress) -> None:
                 progress(k / plan.n_steps, f"t={st.t:.4g}")
         if k in plan.snap_steps:
             res.snapshots.append((st.t, _snapshot(st)))
-    # the first step's excess over the second is the loop's compile (or cache-load) time
-    loop_compile = max(first[0] - first[1], 0.0) if len(first) == 2 else 0.0
-    timing["compile"] += loop_compile
-    timing["loop"] = time.perf_counter() - t_loop - loop_compile
+    excess = clock.excess(first)
+    clock.compile += excess
+    clock.loop = time.perf_counter() - t_loop - excess
 
 
 def _record(st, scheme, res, U) -> dict:
@@ -195,14 +232,21 @@ def _record(st, scheme, res, U) -> dict:
     return row
 
 
-def _finish(res, scene, nu) -> None:
-    """The scene's measures and the run's conservation and order summaries."""
+def _finish(res, scene, nu, monitor) -> None:
+    """The scene's measures, the coupling check, and the run's conservation and order summaries."""
     if res.metrics["status"] != "failed" and len(res.samples) >= 2:
         try:
             res.metrics.update(_measure(scene, res, nu))
         except Exception as exc:
             res.metrics.update(status="failed", status_reason=f"measure: {type(exc).__name__}: {exc}")
             res.traceback = traceback.format_exc()
+    elif res.metrics["status"] != "failed":
+        res.metrics.setdefault("warnings", []).append(
+            "no measures: the run has fewer than two samples")
+    if res.metrics["status"] == "ok":
+        why = monitor.decoupled(res.metrics)
+        if why:
+            res.metrics.update(status="decoupled", status_reason=why)
     if res.timeseries:
         ts0, ts1 = res.timeseries[0], res.timeseries[-1]
         res.metrics.update({
@@ -215,20 +259,15 @@ def _finish(res, scene, nu) -> None:
         })
 
 
-def _timed_first_steps(one_step, n) -> float:
-    """Run n (<= 2) steps; the first one's excess over the second is compile (or cache-load) time."""
-    times = []
-    for _ in range(n):
-        ts = time.perf_counter()
-        one_step()
-        times.append(time.perf_counter() - ts)
-    return max(times[0] - times[1], 0.0) if n == 2 else 0.0
-
-
 def _measure(scene, res, nu) -> dict:
-    out = scene.measure(res.samples, nu)
-    return {k: (float(v) if isinstance(v, (float, np.floating, int, np.integer)) else v)
-            for k, v in out.items()}
+    """The scene's metrics as plain numbers; its warnings join the run's own."""
+    out = dict(scene.measure(res.samples, nu))
+    warnings = res.metrics.get("warnings", []) + list(out.pop("warnings", []))
+    out = {k: (float(v) if isinstance(v, (float, np.floating, int, np.integer))
+               and not isinstance(v, bool) else v) for k, v in out.items()}
+    if warnings:
+        out["warnings"] = warnings
+    return out
 
 
 def run_to_dir(cfg, out_dir, progress: bool = True) -> dict:

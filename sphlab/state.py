@@ -38,6 +38,9 @@ class State:
     period: np.ndarray = None
     origin: np.ndarray = None
     stats: dict = field(default_factory=lambda: {"rebuilds": 0})
+    # velocities of every particle as the viscous terms see them (WallModel.viscous_velocities)
+    ghost_vx: np.ndarray = None
+    ghost_vy: np.ndarray = None
 
     def __post_init__(self):
         self.period = self.domain.period
@@ -45,6 +48,7 @@ class State:
         n = len(self.p)
         self.g = tuple(np.zeros(n) for _ in range(4))
         self.sdet = np.zeros(n)
+        self.ghost_vx, self.ghost_vy = np.zeros(n), np.zeros(n)
         self.iso = not self.kernel.anisotropic
         # the engine's compiled loops with this run's kernel, wall model and viscosity bound in
         self.passes = engine_passes(self.kernel, self.wall_model, self.viscosity)

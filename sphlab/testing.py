@@ -211,10 +211,17 @@ def check_wall_model(wall_model, n: int = 200, seed: int = 0) -> None:
     * ``project`` is a module-level numba dispatcher returning two finite floats;
     * the wall-normal part is kept, p . n = c . n (it keeps the fluid out of the wall);
     * the tangential part is not amplified, |p . t| <= |c . t| (a wall adds no drive);
-    * no direction in space is special: project(R c, R n) = R project(c, n) for rotations R.
+    * no direction in space is special: project(R c, R n) = R project(c, n) for rotations R;
+    * its parameters include the family's own (``no_slip``, ``wall_density``: its ``Params``
+      derives from :class:`sphlab.walls.WallParams`), which the schemes read.
     """
+    from .walls import WallParams
+
     wm = _instance(wall_model)
     label = _label(wall_model)
+    _require(isinstance(wm.params, WallParams), label,
+             f"its Params ({type(wm.params).__name__}) must derive from sphlab.walls.WallParams, "
+             f"whose no_slip and wall_density every scheme reads")
     project = _compiled(wm, "project", label)
     rng = np.random.default_rng(seed)
     for _ in range(n):

@@ -94,10 +94,12 @@ cases:
   - name: parabolic_wcsph
     base: configs/parabolic_channel_wcsph.yaml
 
-metrics: [nu_eff_ratio, nu_eff_ratio_fixed_offset, nu_delta_ratio, nu_num, velocity_retention,
-          psi6_final, density_error_final]
+# nu_delta_ratio is the paper's own estimator (delta(0.01 U)); the others: docs/results.md
+metrics: [nu_delta_ratio, nu_eff_ratio, wall_offset, nu_eff_ratio_fixed_offset, nu_flux_ratio,
+          nu_excess, nu_num, velocity_retention, angular_momentum_rel_drift, psi6_final,
+          corrector_mach]
 figures:
   nu_eff_vs_f: {x: kernel.f}
-  speed_accuracy: {cost: wall_time_s, metric: nu_eff_ratio, target: 1.0}
+  speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
   stability_map: {x: kernel.f, y: orientation.name}
   profiles: {}

@@ -45,5 +45,5 @@ cases:
 metrics: [nu_eff_ratio, nu_delta_ratio, nu_num, velocity_retention, n_particles]
 figures:
   nu_eff_vs_f: {x: scene.length, missing_x: 20}
-  speed_accuracy: {cost: wall_time_s, metric: nu_eff_ratio, target: 1.0}
+  speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
   stability_map: {x: scene.length, y: scene.height, missing: 0}

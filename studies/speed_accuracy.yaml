@@ -10,7 +10,7 @@
 # units of the paper's h, so the physical problem (channel height, nu) does not change.
 name: speed_accuracy
 description: >
-  Cost (wall time, particle-steps per second) against the error of the effective viscosity in the
+  Cost (loop time without compilation, particle-steps per second) against the error of the effective viscosity in the
   Rayleigh flow, over resolution dx (h = dx, dt = 0.25 dx), corrector iterations N and kernel.
 
 base: configs/rayleigh.yaml
@@ -49,8 +49,9 @@ cases:
       kernel: [{name: m4}, {name: elliptic, f: 0.6, h: 1.3}]
       scheme.dt: [0.02, 0.015]
 
-metrics: [nu_eff_ratio, nu_delta_ratio, particle_steps_per_s, n_particles, n_steps]
+metrics: [nu_eff_ratio, nu_flux_ratio, nu_delta_ratio, loop_time_s, particle_steps_per_s,
+          n_particles, n_steps]
 figures:
-  speed_accuracy: {cost: wall_time_s, metric: nu_eff_ratio, target: 1.0}
+  speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
   nu_eff_vs_f: {x: scene.dx, missing_x: 1.0}
   stability_map: {x: scene.dx, y: scheme.iterations}

@@ -179,12 +179,12 @@ def evaluate(kernel, s, nf, period=(0.0, 0.0), visc=None, iso=None, rho0=1.0):
     P.homogenisation_pressure(rho, rho0, pt, n)
     dv = np.zeros((2, nf))
     P.pressure_pass(iso, x, y, s["m"], pt, s["nx"], s["ny"], sdet, *g, nl.table,
-                    nl.counts, nl.first, period, nf, 1.6, dv[0], dv[1])
+                    nl.counts, nl.first, period, nf, 1.6, False, dv[0], dv[1])
     acc = np.zeros((2, nf))
     h = kernel.params.h
     P.viscosity_pass(iso, x, y, s["vx"], s["vy"], s["m"], rho, s["kind"], s["noslip"], sdet, *g,
                      nl.table, nl.counts, nl.first, period, nf, visc.params.nu,
-                     visc.params.eta2 * h * h, h * h, acc[0], acc[1])
+                     visc.params.eta2 * h * h, h * h, False, acc[0], acc[1])
     return rho, dv, acc
 
 
@@ -265,17 +265,19 @@ def test_f0_run_is_the_m4_run():
 def test_flattened_kernel_lowers_the_rayleigh_effective_viscosity():
     """The paper's claim (Sec. 3.3): with major axes along the flow (fixed along x), f = 0.6
     gives a lower nu_eff / nu than the circular kernel. A short, narrow run (the paper's is
-    t = 250 over a wider strip). At f = 0.6 a few first-layer particles dip up to ~0.1 h below
-    the wall surface y = 0 (still 0.4 h above the wall row); the monitor is told to let them."""
+    t = 250 over a wider strip) at h = 1.3 spacings, where the flattened kernel's minor axis
+    still reaches the next layer (at h = spacing its profile is no diffusion profile: the erfc
+    fit is flagged 'not diffusive'). Read by the momentum-flux estimator, which needs no wall
+    position: 1.31 (circular) against 1.11 when measured."""
     from sphlab.config import load_config
     from sphlab.run import simulate
 
     base = ["scene.length=10", "run.t_end=50", "run.snapshots=0", "run.figures=false",
-            "kernel.name=elliptic", "viscosity.name=transformed", "orientation.name=fixed",
-            "orientation.angle_deg=0", "run.monitor.max_escaped=10"]
+            "kernel.name=elliptic", "kernel.h=1.3", "viscosity.name=transformed",
+            "orientation.name=fixed", "orientation.angle_deg=0"]
     got = {}
     for f in (0.0, 0.6):
         m = simulate(load_config("configs/rayleigh.yaml", base + [f"kernel.f={f}"])).metrics
         assert m["status"] == "ok", m["status_reason"]
-        got[f] = m["nu_eff_ratio"]
+        got[f] = m["nu_flux_ratio"]
     assert got[0.6] < got[0.0] - 0.1, got

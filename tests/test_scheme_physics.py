@@ -115,7 +115,7 @@ def test_rayleigh_flow_recovers_a_large_physical_viscosity():
 def test_viscous_channel_decays_as_one_dimensional_diffusion():
     """The parabola between slip walls with nu = 0.5 diffuses as u_t = nu u_yy, du/dy = 0."""
     cfg = load_config("configs/parabolic_channel.yaml", [
-        *QUIET, "scene.length=8", "scheme.dt=0.25", "scheme.correction=1.6",
+        *QUIET, "scene.length=8", "scheme.dt=0.25",
         "viscosity.name=morris", "viscosity.nu=0.5", "run.t_end=50", "run.sample_every=10"])
     m = simulate(cfg).metrics
     assert m["status"] == "ok", m["status_reason"]
@@ -130,13 +130,14 @@ def test_annulus_angular_momentum_drift_is_bounded():
     assert abs(m["angular_momentum_rel_drift"]) < 1e-3, m["angular_momentum_rel_drift"]
 
 
-@pytest.mark.parametrize("override, expect", [
-    ("scheme.correction=100", "density error"),
-    ("scheme.dt=5.0", ""),
+@pytest.mark.parametrize("overrides, expect", [
+    (["scheme.bound_fraction=null", "scheme.correction=100"], "density error"),
+    # a fixed C with a huge dt: C dt = 8, far beyond the corrector's bound (~1.8)
+    (["scheme.bound_fraction=null", "scheme.correction=1.6", "scheme.dt=5.0"], ""),
 ])
-def test_a_deliberately_unstable_config_ends_as_unstable_not_as_an_exception(override, expect):
+def test_a_deliberately_unstable_config_ends_as_unstable_not_as_an_exception(overrides, expect):
     cfg = load_config("configs/rayleigh.yaml", [*QUIET, "scene.length=8", "scene.height=12",
-                                                "run.t_end=20", override])
+                                                "run.t_end=20", *overrides])
     m = simulate(cfg).metrics
     assert m["status"] == "unstable"
     assert expect in m["status_reason"]

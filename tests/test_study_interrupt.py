@@ -171,7 +171,7 @@ def test_a_signalled_study_stops_at_once_and_resumes_losing_and_repeating_nothin
     (stub / "metrics.json").write_text(json.dumps({"status": "ok", "n_steps": 1}))
     res = run_study(study, out, workers=2, progress=False)
     assert res.already == len(done)
-    assert res.counts == {"ok": 6 - len(done), "unstable": 0, "failed": 0}
+    assert res.counts == {"ok": 6 - len(done), "decoupled": 0, "unstable": 0, "failed": 0}
     after = metrics_files(out)
     assert len(after) == 6 and all(after[k] == v for k, v in done.items())
     assert json.loads(after[long_id][1])["n_steps"] == LONG_STEPS  # a real run, not the stub

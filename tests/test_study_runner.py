@@ -28,7 +28,8 @@ from sphlab.study.store import TMP_MARK, Store
 ROOT = Path(__file__).resolve().parents[1]
 TINY = {"scene.length": 6, "scene.height": 12, "run.t_end": 2, "scheme.relax_steps": 5,
         "run.snapshots": 0, "run.figures": False, "scene.fit_from": 0.5, "run.sample_every": 0.5}
-TIMING = ["wall_time_s", "compile_time_s", "particle_steps_per_s"]
+TIMING = ["wall_time_s", "compile_time_s", "particle_steps_per_s", "loop_time_s", "relax_time_s",
+          "setup_time_s"]
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -137,7 +138,7 @@ def test_a_raising_run_and_a_dying_worker_are_recorded_failed_and_the_study_goes
     """)
     out = tmp_path / "out"
     res = run_study(study, out, workers=2, progress=False, target=faulty_worker)
-    assert res.counts == {"ok": 5, "unstable": 0, "failed": 2}
+    assert res.counts == {"ok": 5, "decoupled": 0, "unstable": 0, "failed": 2}
     df = pd.read_csv(out / "results.csv").set_index("case")
     assert (df.loc[["good", "after"], "status"] == "ok").all()
     assert df.loc["raises", "status"] == "failed"

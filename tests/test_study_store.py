@@ -58,7 +58,7 @@ def test_run_id_changes_with_the_version_and_not_with_equal_spellings():
     cfg = config()
     assert run_id(cfg, "0.1.0") != run_id(cfg, "0.1.1")
     # the resolved config is what is hashed: 2 and 2.0, an omitted default and an explicit one
-    assert run_id(config("scheme.correction=2")) == run_id(config("scheme.correction=2.0"))
+    assert run_id(config("scheme.bound_fraction=1")) == run_id(config("scheme.bound_fraction=1.0"))
     assert run_id(config("kernel.h=1")) == run_id(config())
 
 

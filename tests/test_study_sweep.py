@@ -98,12 +98,12 @@ def test_resolved_runs_validate_and_share_the_hash_of_equal_configs(tmp_path):
     pts = points("""
         name: t
         base: configs/rayleigh.yaml
-        grid: {scheme.correction: [2, 2.0, 3]}
+        grid: {scheme.bound_fraction: [1, 1.0, 0.5]}
     """, tmp_path)
     runs = sweep.resolve(pts, tmp_path / "s.yaml")
     ids = [r.id for r in runs]
-    assert ids[0] == ids[1] != ids[2]  # 2 and 2.0 are one float after validation
-    assert runs[2].config["scheme"]["correction"] == 3.0
+    assert ids[0] == ids[1] != ids[2]  # 1 and 1.0 are one float after validation
+    assert runs[2].config["scheme"]["bound_fraction"] == 0.5
     assert runs[0].id == run_id(runs[0].config)
 
 

@@ -203,6 +203,18 @@ def test_broken_wall_models_are_caught(fn, message):
         check_wall_model(_wall(fn, fn.__name__))
 
 
+def test_a_wall_model_without_the_family_parameters_is_caught():
+    from sphlab.registry import Params
+
+    class OwnParams(Params):
+        stickiness: float = 0.5
+
+    wall = type("own_params", (WallModel,), {"name": "own_params", "Params": OwnParams,
+                                             "project": staticmethod(project_partial)})
+    with pytest.raises(AssertionError, match="must derive from sphlab.walls.WallParams"):
+        check_wall_model(wall)
+
+
 def test_the_documented_wall_model_passes():
     check_wall_model(PartialSlipWall)
     # and it lies between the built-ins: tangential part halved, normal part kept

@@ -129,7 +129,7 @@ def _viscous(k, visc, s, iso=None):
     P.viscosity_pass(iso, s["x"], s["y"], s["vx"], s["vy"], s["m"], rho, zeros, zeros, sdet, *g,
                      nl.table, nl.counts, nl.first, s["period"], n, visc.params.nu,
                      visc.params.eta2 * h2,
-                     h2, acc[0], acc[1])
+                     h2, False, acc[0], acc[1])
     return acc
 
 

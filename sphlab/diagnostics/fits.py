@@ -4,13 +4,16 @@ A plate at y = y0 starts moving at U at t = 0 under fluid at rest; the exact sol
 
     u(y, t) = U erfc((y - y0) / (2 sqrt(nu t)))     (y > y0),      u = U  (y <= y0).
 
-Two estimates of the viscosity the scheme actually has:
+Three estimates of the viscosity the scheme actually has:
 
 * :func:`fit_erfc`: least squares of that profile against the measured x-averaged profiles,
   all times jointly, with the wall position y0 fitted or fixed (the fitted viscosity depends
   strongly on where the wall surface is taken to be, so both should be reported).
 * :func:`delta_thickness` + :func:`nu_from_delta`: the paper's estimate from the thickness
   delta where u falls to 0.01 U, delta = 2 erfcinv(0.01) sqrt(nu t) = 3.6428 sqrt(nu t).
+* :func:`momentum_flux_nu`: the momentum that crosses planes inside the fluid against the
+  velocity gradient there, which needs no wall position and no erfc shape at all, and so can
+  tell a viscosity that varies across the layer (its inner and outer halves separately).
 """
 
 from __future__ import annotations
@@ -115,3 +118,52 @@ def nu_from_delta(delta, t, frac: float = 0.01):
     c = 2.0 * erfcinv(frac)
     out = (np.asarray(delta, float) / c) ** 2 / np.asarray(t, float)
     return float(out) if np.ndim(out) == 0 else out
+
+
+def momentum_flux_nu(y, times, profiles) -> dict:
+    """nu from the momentum flux through planes in the fluid, wherever the wall is.
+
+    For u_t = nu u_yy the momentum above a plane y_p changes only by the viscous flux through it:
+
+        M_p(t_2) - M_p(t_1) = -nu int_{t_1}^{t_2} du/dy (y_p, t) dt,    M_p = int_{y_p}^{top} u dy.
+
+    With bins of width dy (centres ``y``, ascending, uniform), the planes lie between adjacent
+    bins, M_p is the sum of the bins above times dy, du/dy the difference across the plane over
+    dy, and the time integral the trapezoid rule between consecutive samples. nu is the least-
+    squares ratio over every plane and interval (sum dM G / sum G^2 with G = -int du/dy dt), so
+    the planes where the gradient is largest weigh most. ``nu_inner`` and ``nu_outer`` are the
+    same ratio over the planes nearer and farther than the G^2-weighted median plane: a scheme
+    whose numerical viscosity depends on the local shear shows them apart. Planes next to an
+    empty (NaN) bin at any time are left out; an empty bin counts as u = 0 in the momentum
+    above a plane (bins empty for a moment lie far out, where u is 0 anyway). Returns ``dict(nu, nu_inner, nu_outer, n_planes)``
+    (NaN where no plane carries a gradient).
+    """
+    y = np.asarray(y, float).ravel()
+    times = np.asarray(times, float).ravel()
+    u = np.atleast_2d(np.asarray(profiles, float))
+    nan = dict(nu=np.nan, nu_inner=np.nan, nu_outer=np.nan, n_planes=0)
+    if times.size < 2 or y.size < 2:
+        return nan
+    dy = float(np.median(np.diff(y)))
+    ok = np.all(np.isfinite(u), axis=0)
+    uz = np.where(np.isfinite(u), u, 0.0)
+    above = np.cumsum(uz[:, ::-1], axis=1)[:, ::-1] * dy  # M at the lower face of each bin
+    m = above[:, 1:]  # plane p between bins p and p + 1: the bins above it
+    grad = (uz[:, 1:] - uz[:, :-1]) / dy
+    dt = np.diff(times)[:, None]
+    dm = m[1:] - m[:-1]
+    g = -0.5 * (grad[1:] + grad[:-1]) * dt  # -int du/dy dt over each interval
+    keep = ok[1:] & ok[:-1]
+    dm, g = dm[:, keep], g[:, keep]
+    if g.size == 0 or not np.any(g):
+        return nan
+    w = np.sum(g * g, axis=0)
+    cum = np.cumsum(w) / np.sum(w)
+    inner = np.arange(w.size) <= np.searchsorted(cum, 0.5)  # up to the median plane
+
+    def ratio(sel):
+        den = np.sum(g[:, sel] ** 2)
+        return float(np.sum(dm[:, sel] * g[:, sel]) / den) if den > 0 else np.nan
+
+    return dict(nu=ratio(slice(None)), nu_inner=ratio(inner), nu_outer=ratio(~inner),
+                n_planes=int(keep.sum()))

@@ -61,6 +61,9 @@ class Annulus(Scene):
         n = max(int(round((prm.r_out - prm.r_in) / prm.dx)), 1)
         return n, (prm.r_out - prm.r_in) / n
 
+    def lattice_spacing(self) -> tuple[float, float]:
+        return self.params.dx, self._dr()[1]
+
     def check(self, plugins: dict) -> list[str]:
         """The inner wall's rows (as many as the kernel's radius needs) must fit inside r_in."""
         kernel = plugins.get("kernel")
@@ -91,6 +94,10 @@ class Annulus(Scene):
         sign = np.where(np.arange(r.size) < ix.size, 1.0, -1.0)  # normals point into the fluid
         walls.nx[:] = sign * walls.x / r
         walls.ny[:] = sign * walls.y / r
+        # kernel axes along the wall's tangent: with axes along x an elliptic kernel's wall
+        # rows would be thick in one place and thin in another, and the first fluid ring's
+        # density would vary around it (13 % at f = 0.6; tests/test_walls.py)
+        walls.theta[:] = self.streamline_angle(walls.x, walls.y)
         p = Particles.concat(fluid, walls)
         p.m[:] = prm.dx * dr
         p.rho[:] = 1.0

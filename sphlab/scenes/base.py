@@ -65,9 +65,14 @@ class Scene(Plugin):
         """Scene metrics from the sampled profiles [(t, centres, u), ...] at t = 0 and after."""
         return {}
 
+    def lattice_spacing(self) -> tuple[float, float]:
+        """(dx, dy) of the scene's ideal rectangular lattice (the annulus: along and across
+        its rings), on which rho0 and the corrector's stability bound are evaluated."""
+        return self.params.dx, self.params.dx
+
     def lattice_density(self, kernel) -> float:
-        """Summation density of an interior particle of the scene's ideal square lattice."""
-        return lattice_density(kernel, self.params.dx, self.params.dx)
+        """Summation density of an interior particle of the scene's ideal lattice."""
+        return lattice_density(kernel, *self.lattice_spacing())
 
 
 def lattice_density(kernel, dx: float, dy: float) -> float:

@@ -13,7 +13,7 @@ from pydantic import Field
 from ..diagnostics.profiles import bin_edges, bin_profile
 from ..particles import WALL, Particles
 from ..space import Domain
-from .base import Scene, SceneParams, lattice_density, square_lattice
+from .base import Scene, SceneParams, square_lattice
 
 
 class ChannelParams(SceneParams):
@@ -49,9 +49,8 @@ class ChannelScene(Scene):
                 f"the periodic length must be at least 2 (kernel radius {kernel.radius:g} + "
                 f"neighbour skin {skin:g}) = {need:g}; raise scene.length or lower kernel.h"]
 
-    def lattice_density(self, kernel) -> float:
-        nx, ny, dx, dy = self._grid()
-        return lattice_density(kernel, dx, dy)
+    def lattice_spacing(self) -> tuple[float, float]:
+        return self._grid()[2:]
 
     def build(self, kernel, rng):
         prm = self.params
@@ -69,6 +68,7 @@ class ChannelScene(Scene):
         walls.x[:] = np.concatenate([bx, tx])
         walls.y[:] = np.concatenate([by, ty])
         walls.kind[:] = WALL
+        walls.theta[:] = 0.0  # kernel axes along the plane walls (the tangent)
         nb = bx.size
         walls.ny[:nb], walls.ny[nb:] = 1.0, -1.0
         walls.noslip[:nb], walls.noslip[nb:] = int(self.bottom_noslip), int(self.top_noslip)

@@ -23,6 +23,10 @@ class Scheme(Plugin):
     def step(self, state) -> None:
         raise NotImplementedError
 
+    def describe(self, state) -> dict:
+        """Metrics of the scheme's own settings as this run resolved them (after prepare)."""
+        return {}
+
     @staticmethod
     def set_walls(state, t_next: float, at_rest: bool) -> None:
         """The wall particles' velocities for a step to ``t_next``: the scene's (the Rayleigh

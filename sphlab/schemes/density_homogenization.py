@@ -10,17 +10,24 @@ Fukunishi et al. 2019, Sec. 2.1 and Fig. 1. Each time step:
 3. Final move x(t + dt) = x(t) + v^(N) dt.
 
 C (``correction``) and N (``iterations``) are not given in the paper; they decide accuracy and
-stability and so are parameters of every study.
+stability and so are parameters of every study. C may instead be set relative to the kernel on
+the scene's lattice (:mod:`sphlab.schemes.corrector_stability`): as a fraction of the linear
+stability bound (``bound_fraction``), or by the effective Mach number of long waves in the
+kernel's weakest direction (``mach``), so that kernels and resolutions compare at equal
+stiffness. Every run reports the C it used, its fraction of the bound and its Mach number.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
+from ..errors import UserError
 from ..registry import Params
 from ..space import wrap
 from . import Scheme
+from .corrector_stability import (correction_bound, correction_for_mach, corrector_mach,
+                                  lattice_response)
 
 
 class DHParams(Params):
@@ -29,7 +36,15 @@ class DHParams(Params):
     # N, corrector iterations per step.
     iterations: int = Field(4, ge=1, le=200, description="corrector iterations N per step")
     # C, strength of the velocity correction (Eq. 4), in h^4 / (m t) units: C dt is the push.
-    correction: float = Field(1.0, gt=0, description="corrector strength C (Eq. 4)")
+    # At most one of correction, bound_fraction and mach is given; none of them: C = 1.
+    correction: float | None = Field(None, gt=0, description="corrector strength C (Eq. 4)")
+    # Or C as this fraction of the linear stability bound for N iterations on the scene's
+    # lattice (sphlab/schemes/corrector_stability.py; 1 is the bound itself).
+    bound_fraction: float | None = Field(
+        None, gt=0, lt=2, description="C as a fraction of the linear stability bound")
+    # Or C such that long waves across the kernel's weakest direction travel at U / mach (the
+    # corrector's effective sound speed; U the scene's reference speed).
+    mach: float | None = Field(None, gt=0, le=10, description="C from an effective Mach number")
     # Target density; null: the summation density of the scene's ideal lattice.
     rho0: float | None = Field(None, gt=0, description="target density; null: lattice value")
     # rho0 is lowered by this fraction: a small background pressure that keeps strong
@@ -40,27 +55,69 @@ class DHParams(Params):
     # Neighbour-list skin, in h: lists are reused until a particle moves skin / 2.
     skin: float = Field(0.1, ge=0, description="neighbour-list skin (h)")
 
+    @model_validator(mode="after")
+    def _one_strength(self):
+        given = [k for k in ("correction", "bound_fraction", "mach") if getattr(self, k) is not None]
+        if len(given) > 1:
+            raise ValueError(f"give one of correction, bound_fraction and mach, not "
+                             f"{' and '.join(given)} (set the others to null)")
+        return self
+
 
 class DensityHomogenization(Scheme):
     name = "density_homogenization"
     description = "the paper's incompressible SPH: predictor + N density-homogenising corrections"
     Params = DHParams
 
+    def check(self, plugins: dict) -> list[str]:
+        """``mach`` needs a kernel that couples the particle layers in every direction."""
+        if self.params.mach is None or "scene" not in plugins or "kernel" not in plugins:
+            return []
+        c = self.corrector_strength(plugins["scene"], plugins["kernel"])
+        if np.isfinite(c):
+            return []
+        return [f"scheme.mach: kernel {plugins['kernel'].name!r} does not couple the particle "
+                f"layers across its minor axis on this lattice (long-wave response 0), so no "
+                f"corrector strength gives mach {self.params.mach:g}; give scheme.correction "
+                f"or scheme.bound_fraction"]
+
+    def corrector_strength(self, scene, kernel) -> float:
+        """C: ``correction`` as given, or derived from ``bound_fraction`` or ``mach`` on the
+        scene's lattice with this kernel (sphlab/schemes/corrector_stability.py)."""
+        prm = self.params
+        if prm.bound_fraction is None and prm.mach is None:
+            return 1.0 if prm.correction is None else prm.correction
+        resp = lattice_response(kernel, *scene.lattice_spacing())
+        if prm.bound_fraction is not None:
+            return prm.bound_fraction * correction_bound(resp, prm.iterations, prm.dt)
+        return correction_for_mach(resp, prm.iterations, prm.dt, prm.mach,
+                                   scene.reference_speed())
+
+    def describe(self, st) -> dict:
+        """The corrector's strength as C, as a fraction of its linear stability bound on the
+        scene's lattice, and as the effective Mach number of long waves (weakest direction)."""
+        prm = self.params
+        resp = lattice_response(st.kernel, *st.scene.lattice_spacing())
+        return {"corrector_C": self.strength,
+                "corrector_bound_fraction": self.strength / correction_bound(resp, prm.iterations,
+                                                                             prm.dt),
+                "corrector_mach": corrector_mach(resp, prm.iterations, prm.dt, self.strength,
+                                                 st.scene.reference_speed())}
+
     def prepare(self, st) -> None:
         rho_lattice = st.scene.lattice_density(st.kernel)
         rho0 = self.params.rho0 if self.params.rho0 is not None else rho_lattice
         self.rho0 = rho0 * (1.0 - self.params.background)
+        self.strength = self.corrector_strength(st.scene, st.kernel)
+        if not np.isfinite(self.strength):
+            raise UserError(self.check({"scene": st.scene, "kernel": st.kernel}))
         nf, n = st.nf, len(st.p)
         self._work = {k: np.zeros(n) for k in ("xs", "ys", "pt")}
         self._work.update({k: np.zeros(nf) for k in ("vx", "vy", "dvx", "dvy", "ax", "ay")})
 
     def density(self, st, x, y) -> None:
-        """Summation density of every particle at positions (x, y), into st.p.rho.
-
-        The pair terms never read a wall particle's own density (it takes the fluid
-        particle's, a mirror), so the corrector iterations sum the fluid only; this once-a-step
-        density includes the walls so that snapshots show their summation density too.
-        """
+        """Summation density of every particle, walls included, at positions (x, y), into
+        st.p.rho (the viscous terms read the walls' own when the wall model says so)."""
         p, k = st.p, st.kernel
         table, counts = st.neighbors_at(x, y)
         st.passes.density_pass(k.shape(0.0), st.iso, x, y, p.m, st.sdet, *st.g, table, counts,
@@ -69,20 +126,22 @@ class DensityHomogenization(Scheme):
     def correct(self, st, x, y, c, out_x, out_y) -> None:
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
         p, pt = st.p, self._work["pt"]
-        st.passes.homogenisation_pressure(p.rho, self.rho0, pt, st.nf)
+        n = len(p) if st.wall_model.own_density else st.nf
+        st.passes.homogenisation_pressure(p.rho, self.rho0, pt, n)
         st.passes.pressure_pass(st.iso, x, y, p.m, pt, p.nx, p.ny, st.sdet, *st.g,
                                 st.nl.table, st.nl.counts, st.nl.first, st.period, st.nf, c,
-                                out_x, out_y)
+                                st.wall_model.own_density, out_x, out_y)
 
     def viscous(self, st, out_x, out_y) -> None:
         """Explicit viscous acceleration at x(t), with densities at x(t)."""
         p, k, v = st.p, st.kernel, st.viscosity
         self.density(st, p.x, p.y)
+        vx, vy = st.wall_model.viscous_velocities(st)
         h = k.params.h
-        st.passes.viscosity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m, p.rho, p.kind, p.noslip,
+        st.passes.viscosity_pass(st.iso, p.x, p.y, vx, vy, p.m, p.rho, p.kind, p.noslip,
                                  st.sdet, *st.g, st.nl.table, st.nl.counts, st.nl.first,
-                                 st.period, st.nf,
-                                 v.params.nu, v.params.eta2 * h * h, h * h, out_x, out_y)
+                                 st.period, st.nf, v.params.nu, v.params.eta2 * h * h, h * h,
+                                 st.wall_model.own_density, out_x, out_y)
 
     def iterate(self, st, n_iter, vx, vy, xs, ys) -> None:
         """N corrector iterations in compiled code, returning to Python only to rebuild the list."""
@@ -97,11 +156,10 @@ class DensityHomogenization(Scheme):
         number done) once a tentative position is ``max_shift`` from the list's positions."""
         p, w, nl = st.p, self._work, st.nl
         return st.passes.corrector_iterations(
-            st.kernel.shape(0.0), st.iso, n_iter, self.params.dt, self.params.correction,
+            st.kernel.shape(0.0), st.iso, n_iter, self.params.dt, self.strength,
             self.rho0, p.x, p.y, vx, vy, xs, ys, p.m, p.rho, w["pt"], p.nx, p.ny,
             st.sdet, *st.g, nl.table, nl.counts, nl.first, st.period, nl.ref_x, nl.ref_y,
-            max_shift,
-            st.nf, w["dvx"], w["dvy"])
+            max_shift, st.nf, st.wall_model.own_density, w["dvx"], w["dvy"])
 
     def step(self, st, at_rest: bool = False) -> None:
         """One time step; ``at_rest`` (the relaxation) drops explicit terms and stops the walls."""

@@ -14,12 +14,12 @@ this module, bound in the block below, so that numba inlines them and caches the
 disk. :mod:`sphlab.specialize` makes, per combination of plugins, a copy of this module with
 that block rebinding them; this file itself is the copy for (m4, normal_only, morris).
 
-Wall particles of the scene take part in all sums. In the pair terms a wall particle b takes
-the fluid particle's density (a mirror: rho_b := rho_a), because a wall row's own summation
-density is cut off by the edge of the wall and would pull fluid into the wall. The fluid
-particles are p[:nf]; the neighbour table lists each row's fluid neighbours first (``first``
-of them, ``NeighborList(n_first=nf)``), so a pass sums its fluid and its wall neighbours in
-two loops and never tests a neighbour's kind.
+Wall particles of the scene take part in all sums. Which density a wall particle b has in a
+fluid-wall pair term is the wall model's ``wall_density`` (``wall_own``): its own summation
+density (the paper's Eq. 4 read literally), or the fluid particle's (a mirror, rho_b := rho_a).
+The fluid particles are p[:nf]; the neighbour table lists each row's fluid neighbours first
+(``first`` of them, ``NeighborList(n_first=nf)``), so a pass sums its fluid and its wall
+neighbours in two loops and never tests a neighbour's kind.
 """
 
 from __future__ import annotations
@@ -67,11 +67,18 @@ def pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period):
     return rx, ry, gx, gy
 
 
-@nb.njit(cache=True, parallel=True, fastmath=FAST)
+@nb.njit(cache=True, fastmath=FAST)
 def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
                  n, rho):
     """Eq. 1, rho_a = m_a W_aa + sum_b m_b W_ab, for particles a < n (self term included)."""
-    for a in nb.prange(n):
+    density_range(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period, 0, n, rho)
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FAST)
+def density_range(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
+                  lo, hi, rho):
+    """Eq. 1 for the particles lo <= a < hi (the walls alone: lo = nf, hi = n)."""
+    for a in nb.prange(lo, hi):
         s = m[a] * sdet[a] * w0
         for k in range(counts[a]):
             b = table[a, k]
@@ -84,16 +91,17 @@ def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, peri
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def pressure_pass(iso, x, y, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, counts,
-                  first, period, nf, c, outx, outy):
+                  first, period, nf, c, wall_own, outx, outy):
     """The symmetric pressure-gradient sum for fluid particles a < nf:
 
         out_a = -c sum_b m_b (pt_a + pt_b) grad_a W_ab,    pt = p / rho^2.
 
     With pt = (rho* - rho0) / rho*^2 and c = C it is the paper's velocity corrector (Eq. 4), a
     push from dense to sparse (grad_a W_ab points from a towards b); with pt = P / rho^2 and
-    c = 1 it is the WCSPH pressure acceleration. Fluid-wall terms take the mirror pt_b = pt_a
-    and pass through the wall model's ``project`` with the wall particle's normal. A row's
-    fluid neighbours come first (``first[a]`` of them), its wall neighbours after.
+    c = 1 it is the WCSPH pressure acceleration. Fluid-wall terms take the wall particle's own
+    pt_b (``wall_own``; pt must then hold the walls' values too) or the mirror pt_b = pt_a, and
+    pass through the wall model's ``project`` with the wall particle's normal. A row's fluid
+    neighbours come first (``first[a]`` of them), its wall neighbours after.
     """
     for a in nb.prange(nf):
         sx = 0.0
@@ -107,7 +115,7 @@ def pressure_pass(iso, x, y, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, cou
         for k in range(first[a], counts[a]):
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
-            f = m[b] * (pt[a] + pt[a])
+            f = m[b] * (pt[a] + (pt[b] if wall_own else pt[a]))
             wx, wy = project(f * gx, f * gy, nx[b], ny[b])
             sx += wx
             sy += wy
@@ -163,12 +171,15 @@ def _viscous_pair(a, b, rho_b, iso, x, y, vx, vy, m, rho, sdet, g00, g01, g10, g
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
-                   g00, g01, g10, g11, table, counts, first, period, nf, nu, eta2, h2, ax, ay):
+                   g00, g01, g10, g11, table, counts, first, period, nf, nu, eta2, h2,
+                   wall_own, ax, ay):
     """The viscous acceleration of fluid particles a < nf from the viscosity operator's ``pair``.
 
-    Fluid-fluid pairs (the first ``first[a]`` of a row) and fluid-wall pairs of no-slip walls
-    (whose particles carry the wall's velocity and take the mirror density); slip walls
-    exchange no tangential momentum, so their particles add nothing.
+    Fluid-fluid pairs (the first ``first[a]`` of a row) and fluid-wall pairs of no-slip walls,
+    whose particles' (vx, vy) are what the wall model gives the viscous terms (the wall's
+    velocity, or a ghost velocity: WallModel.viscous_velocities) and whose density is their
+    own (``wall_own``) or the mirror rho_a; slip walls exchange no tangential momentum, so
+    their particles add nothing.
     """
     for a in nb.prange(nf):
         sx = 0.0
@@ -184,12 +195,44 @@ def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
             rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
             # a slip wall's particle (rho_b < 0) adds nothing: a select, so the loop vectorises
             skip = rho_b < 0.0
+            rho_b = rho[b] if wall_own else rho_b
             tx, ty = _viscous_pair(a, b, rho[a] if skip else rho_b, iso, x, y, vx, vy, m, rho,
                                    sdet, g00, g01, g10, g11, period, nu, eta2, h2)
             sx += 0.0 if skip else tx
             sy += 0.0 if skip else ty
         ax[a] = sx
         ay[a] = sy
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FAST)
+def ghost_velocity_pass(iso, x, y, vx, vy, sdet, g00, g01, g10, g11, table, counts, first,
+                        period, nf, n, gvx, gvy):
+    """Ghost velocities of the wall particles nf <= w < n (Adami, Hu & Adams, JCP 231, 2012,
+    Eq. 22-23): the fluid's velocity extrapolated through the wall,
+
+        v_ghost_w = 2 v_w - v~_w,    v~_w = sum_f v_f W_wf / sum_f W_wf   (fluid f only),
+
+    with v_w the wall's own velocity. The wall particle then carries the reflection of the
+    fluid velocity about the wall's, so the interpolated velocity takes the wall's value on
+    the wall surface (halfway between the particles it reflects), not at the wall rows.
+    A wall particle without fluid in its support carries the wall's velocity.
+    """
+    for w in nb.prange(nf, n):
+        sw = 0.0
+        su = 0.0
+        sv = 0.0
+        for k in range(first[w]):
+            b = table[w, k]
+            rx = min_image(x[w] - x[b], period[0])
+            ry = min_image(y[w] - y[b], period[1])
+            ww = pair_w(iso, rx, ry, sdet[w], sdet[b], g00[w], g01[w], g10[w],
+                        g11[w], g00[b], g01[b], g10[b], g11[b])
+            sw += ww
+            su += ww * vx[b]
+            sv += ww * vy[b]
+        some = sw > 0.0
+        gvx[w] = 2.0 * vx[w] - (su / sw if some else vx[w])
+        gvy[w] = 2.0 * vy[w] - (sv / sw if some else vy[w])
 
 
 @nb.njit(cache=True)
@@ -206,11 +249,14 @@ def max_shift(x, y, x0, y0, period, n):
 @nb.njit(cache=True)
 def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, rho, pt,
                          nx, ny, sdet, g00, g01, g10, g11, table, counts, first, period, ref_x,
-                         ref_y, half_skin, nf, dvx, dvy):
+                         ref_y, half_skin, nf, wall_own, dvx, dvy):
     """Up to ``n_iter`` corrector iterations of the density homogenisation, in compiled code:
 
         x* = x + v dt (fluid; walls are already at xs), rho* (Eq. 1), pt = (rho* - rho0)/rho*^2,
         dv = -C sum_b m_b (pt_a + pt_b) grad_a W_ab (Eq. 4), v += dv (Eq. 5).
+
+    rho* and pt are summed for the walls too when their own density enters the wall terms
+    (``wall_own``); with the mirror they would never be read.
 
     Returns the number of iterations done: fewer than ``n_iter`` when a tentative position has
     moved more than half the skin from where the neighbour table was built (the caller rebuilds
@@ -232,10 +278,11 @@ def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, 
             shift2 = max(shift2, dx * dx + dy * dy)
         if np.sqrt(shift2) > half_skin:
             return it
-        density_pass(w0, iso, xs, ys, m, sdet, g00, g01, g10, g11, table, counts, period, nf, rho)
-        homogenisation_pressure(rho, rho0, pt, nf)
+        nd = x.size if wall_own else nf
+        density_pass(w0, iso, xs, ys, m, sdet, g00, g01, g10, g11, table, counts, period, nd, rho)
+        homogenisation_pressure(rho, rho0, pt, nd)
         pressure_pass(iso, xs, ys, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, counts,
-                      first, period, nf, c, dvx, dvy)
+                      first, period, nf, c, wall_own, dvx, dvy)
         for a in range(nf):
             vx[a] += dvx[a]
             vy[a] += dvy[a]

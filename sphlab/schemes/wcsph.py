@@ -18,8 +18,11 @@ c = U / mach with U the scene's reference speed, so density varies by about mach
 The summation density, the pressure force and the viscous term are the engine's passes
 (st.passes: density_pass; pressure_pass with pt = p / rho^2 and c = 1; viscosity_pass with the
 viscosity plugin's ``pair``), so walls, kernels and viscosity operators enter exactly as in
-density homogenisation: in pair terms a wall particle mirrors the fluid particle (rho_b := rho_a,
-p_b := p_a), and every fluid-wall gradient passes through the wall model's ``project``. The
+density homogenisation: in pair terms a wall particle has its own summation density (and the
+pressure of it; with the continuity density the walls' is summed at every force evaluation) or
+mirrors the fluid particle (rho_b := rho_a, p_b := p_a), as the wall model's ``wall_density``
+says; a no-slip wall's particles carry the wall model's viscous velocities (ghosts, or the
+wall's); every fluid-wall gradient passes through the wall model's ``project``. The
 continuity pass here projects its fluid-wall gradients too, so that a wall's push and the
 compression it causes use the same gradient, and a flow sliding along normal-only walls is not
 compressed by the wall particles' corrugation (tests/test_wcsph.py: the density of a plug flow
@@ -78,17 +81,17 @@ DELTA_ETA2 = 0.01
 
 
 @nb.njit(cache=True)
-def tait_pt(rho, rho0, c2, gamma, p_bg, nf, pt):
-    """pt_a = p_a / rho_a^2 with p = (rho0 c^2 / gamma) [(rho / rho0)^gamma - 1] + p_bg, a < nf."""
-    for a in range(nf):
+def tait_pt(rho, rho0, c2, gamma, p_bg, n, pt):
+    """pt_a = p_a / rho_a^2 with p = (rho0 c^2 / gamma) [(rho / rho0)^gamma - 1] + p_bg, a < n."""
+    for a in range(n):
         p = c2 * rho0 / gamma * ((rho[a] / rho0) ** gamma - 1.0) + p_bg
         pt[a] = p / (rho[a] * rho[a])
 
 
 @nb.njit(cache=True)
-def linear_pt(rho, rho0, c2, gamma, p_bg, nf, pt):
-    """pt_a = p_a / rho_a^2 with p = c^2 (rho - rho0) + p_bg, a < nf (gamma unused)."""
-    for a in range(nf):
+def linear_pt(rho, rho0, c2, gamma, p_bg, n, pt):
+    """pt_a = p_a / rho_a^2 with p = c^2 (rho - rho0) + p_bg, a < n (gamma unused)."""
+    for a in range(n):
         pt[a] = (c2 * (rho[a] - rho0) + p_bg) / (rho[a] * rho[a])
 
 
@@ -216,20 +219,26 @@ class WCSPH(Scheme):
         table, counts = st.neighbors_at(p.x, p.y)
         st.orientation.update(st)
         st.update_tensor()
+        own = st.wall_model.own_density
         if prm.density == "summation" or at_rest:
             self._summation(st, p.x, p.y)
+        elif own:  # the walls' own density is their summation density, also with continuity
+            st.passes.density_range(k.shape(0.0), st.iso, p.x, p.y, p.m, st.sdet, *st.g, table,
+                                    counts, st.period, nf, len(p), p.rho)
         c2 = self.c * self.c
-        EOS[prm.eos](p.rho, self.rho0, c2, prm.gamma, prm.background * self.rho0 * c2, nf, w["pt"])
+        EOS[prm.eos](p.rho, self.rho0, c2, prm.gamma, prm.background * self.rho0 * c2,
+                     len(p) if own else nf, w["pt"])
         st.passes.pressure_pass(st.iso, p.x, p.y, p.m, w["pt"], p.nx, p.ny, st.sdet,
-                                *st.g, table, counts, st.nl.first, st.period, nf, 1.0,
+                                *st.g, table, counts, st.nl.first, st.period, nf, 1.0, own,
                                 w["ax"], w["ay"])
         v = st.viscosity
         if v.active and not at_rest:
             h = k.params.h
-            st.passes.viscosity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m, p.rho, p.kind, p.noslip,
+            vx, vy = st.wall_model.viscous_velocities(st)
+            st.passes.viscosity_pass(st.iso, p.x, p.y, vx, vy, p.m, p.rho, p.kind, p.noslip,
                                      st.sdet, *st.g, table, counts, st.nl.first, st.period, nf,
-                                     v.params.nu,
-                                     v.params.eta2 * h * h, h * h, w["vax"], w["vay"])
+                                     v.params.nu, v.params.eta2 * h * h, h * h, own,
+                                     w["vax"], w["vay"])
             w["ax"] += w["vax"]
             w["ay"] += w["vay"]
         self._check_force_bound(st)

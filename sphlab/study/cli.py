@@ -24,7 +24,8 @@ def study_main(args) -> int:
         return 128 + getattr(exc, "signum", signal.SIGINT)
     c = res.counts
     print(f"{res.runs} runs ({res.already} done already; now {c.get('ok', 0)} ok, "
-          f"{c.get('unstable', 0)} unstable, {c.get('failed', 0)} failed) in {res.seconds:.1f} s\n"
+          f"{c.get('decoupled', 0)} decoupled, {c.get('unstable', 0)} unstable, "
+          f"{c.get('failed', 0)} failed) in {res.seconds:.1f} s\n"
           f"{res.out / 'results.csv'}\n{res.out / 'report.md'}")
     if res.table.get("failed"):
         print(f"{res.table['failed']} failed run(s): see the reasons in {res.out / 'report.md'}; "

@@ -29,7 +29,8 @@ from ..diagnostics.fits import delta_thickness  # noqa: E402
 from .frame import STATUS_ORDER, label, numeric, series_columns, short  # noqa: E402
 
 DELTA_COEF = 3.6428  # delta(0.01 U) = 2 erfcinv(0.01) sqrt(nu t), Stokes' first problem
-STATUS_STYLE = {"ok": ("o", "tab:green"), "unstable": ("X", "tab:orange"),
+STATUS_STYLE = {"ok": ("o", "tab:green"), "decoupled": ("D", "tab:purple"),
+                "unstable": ("X", "tab:orange"),
                 "failed": ("s", "tab:red"), "missing": ("s", "lightgray")}
 
 
@@ -62,10 +63,10 @@ def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     groups = series_columns(ok, swept, exclude=("seed", opts.x))
     fig, ax = plt.subplots(figsize=(6, 4.2))
     _lines_by_group(ax, ok, x, numeric(ok, opts.metric), groups)
-    bad = df[df["status"].isin(["unstable", "failed"])]
+    bad = df[df["status"].isin(["unstable", "failed", "decoupled"])]
     if not bad.empty:
         ax.plot(numeric(bad, opts.x, opts.missing_x), np.full(len(bad), ax.get_ylim()[1]), "x",
-                color="tab:red", label="unstable / failed")
+                color="tab:red", label="unstable / failed / decoupled")
     ax.axhline(1.0, color="k", lw=0.8, ls="--")
     ax.set_xlabel(opts.x + (f" (runs without it at {opts.missing_x:g})" if opts.missing_x == 0 else ""))
     ax.set_ylabel(opts.metric)

@@ -9,7 +9,8 @@ import pandas as pd
 
 LABEL_NAMES = ["kernel.name", "wall_model.name", "orientation.name", "viscosity.name",
                "scheme.name", "scene.name"]
-STATUS_ORDER = {"ok": 0, "unstable": 1, "failed": 2, "missing": 3}
+# worst last: a cell of a stability map shows the worst status of its runs
+STATUS_ORDER = {"ok": 0, "decoupled": 1, "unstable": 2, "failed": 3, "missing": 4}
 
 
 def varying(df: pd.DataFrame, candidates: list[str]) -> list[str]:

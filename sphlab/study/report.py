@@ -17,13 +17,50 @@ from . import figures as figs
 from .frame import STATUS_ORDER, fmt, numeric, series_columns, to_markdown
 from .spec import Study
 
-TIMING = ["wall_time_s", "compile_time_s", "particle_steps_per_s"]
+TIMING = ["loop_time_s", "wall_time_s", "particle_steps_per_s"]
+
+# Each viscosity estimate, and what it is (docs/results.md, "estimators").
+ESTIMATORS = [
+    ("nu_eff_ratio", "erfc fit with the no-slip plane fitted (Rayleigh); decay rate of the "
+                     "amplitude after one eddy turnover (Taylor-Green)"),
+    ("nu_eff_ratio_fixed_offset", "erfc fit with the no-slip plane at the wall surface"),
+    ("nu_flux_ratio", "momentum flux through planes in the fluid (needs no wall position)"),
+    ("nu_delta_ratio", "the paper's delta(0.01 U) at the last sample"),
+]
 
 
-def _cell(values: pd.Series, statuses: pd.Series) -> str:
-    """mean (± std over repeats) of the finished runs, or the status when none finished."""
+# What the columns of the runs tables are (the estimator behind each number, and its units).
+METRIC_NOTES = dict(ESTIMATORS) | {
+    "wall_offset": "the free erfc fit's no-slip plane, in spacings from the wall surface",
+    "nu_excess": "nu_eff - nu (free erfc fit; Taylor-Green: decay rate)",
+    "nu_excess_fixed_offset": "nu_eff - nu, erfc fit with the plane at the surface",
+    "nu_flux_excess": "nu_flux - nu, momentum flux estimator",
+    "nu_flux_ratio_inner": "momentum flux estimator over the planes nearer the wall (by weight)",
+    "nu_flux_ratio_outer": "momentum flux estimator over the planes farther out",
+    "fit_rms": "rms residual of the free erfc fit, in U (above scene.fit_max_rms: not diffusive)",
+    "nu_num": "inviscid cases: the viscosity whose 1-D diffusion best matches the profiles",
+    "amplitude_loss_early": "Taylor-Green: amplitude lost in the first eddy turnover beyond the "
+                            "exact viscous decay",
+    "corrector_mach": "the corrector's long-wave Mach number in the kernel's weakest direction",
+    "corrector_bound_fraction": "C over its linear stability bound",
+    "loop_time_s": "seconds in the time loop, compilation excluded",
+    "wall_time_s": "seconds for the whole run, compiling included on a cold cache",
+}
+
+
+def _flag_column(metric: str) -> str:
+    """Where a run says why it has no value of ``metric`` (nu_eff_ratio -> nu_eff_flag)."""
+    return metric.replace("_ratio", "") + "_flag"
+
+
+def _cell(values: pd.Series, statuses: pd.Series, flags: pd.Series | None = None) -> str:
+    """mean (± std over repeats) of the finished runs, or why there is none: the estimator's
+    flag (a fit that is not diffusive) or the status of the runs."""
     ok = values[statuses == "ok"].dropna()
     if ok.empty:
+        said = flags[statuses == "ok"].dropna() if flags is not None else pd.Series(dtype=str)
+        if not said.empty:
+            return str(said.iloc[0])
         bad = statuses[statuses != "ok"]
         return bad.iloc[0] if not bad.empty else ""
     if len(ok) == 1:
@@ -36,16 +73,18 @@ def pivot_against(df: pd.DataFrame, swept: list, metric: str, x: str, missing: f
     per value of x; a circular kernel (no f) sits at ``missing``."""
     if metric not in df.columns:
         return None
-    d = df.assign(_x=numeric(df, x, missing), _v=numeric(df, metric))
+    flag = _flag_column(metric)
+    d = df.assign(_x=numeric(df, x, missing), _v=numeric(df, metric),
+                  _f=df[flag] if flag in df.columns else None)
     has = d.groupby("case")["_v"].transform(lambda v: v.notna().any())
-    d = d[has & d["status"].isin(["ok", "unstable", "failed"])]  # the cases that measure it
+    d = d[has & d["status"].isin(["ok", "decoupled", "unstable", "failed"])]  # cases with it
     if not (d["status"] == "ok").any() or d.loc[d["status"] == "ok", "_v"].isna().all():
         return None
     rows = series_columns(d, swept, exclude=("seed", x)) or ["case"]
     table = {}
     for key, g in d.groupby(rows, dropna=False, sort=True):
         key = key if isinstance(key, tuple) else (key,)
-        table[key] = {f"{x.rsplit('.', 1)[-1]} = {v:g}": _cell(c["_v"], c["status"])
+        table[key] = {f"{x.rsplit('.', 1)[-1]} = {v:g}": _cell(c["_v"], c["status"], c["_f"])
                       for v, c in g.groupby("_x", sort=True)}
     out = pd.DataFrame.from_dict(table, orient="index")
     out.index = pd.MultiIndex.from_tuples(out.index, names=rows)
@@ -78,7 +117,7 @@ def _stability_section(df, study: Study) -> list[str]:
 
 def _summary(df: pd.DataFrame, manifest: dict) -> list[str]:
     counts = df["status"].value_counts().to_dict() if not df.empty else {}
-    wall = numeric(df, "wall_time_s").sum() + numeric(df, "compile_time_s").sum()
+    wall, loop = numeric(df, "wall_time_s").sum(), numeric(df, "loop_time_s").sum()
     lines = [f"# Study `{manifest['name']}`", ""]
     if manifest.get("description"):
         lines += [manifest["description"].strip(), ""]
@@ -88,7 +127,8 @@ def _summary(df: pd.DataFrame, manifest: dict) -> list[str]:
         f"- sphlab {manifest.get('sphlab_version', '?')}; {len(df)} points, "
         f"{df['run_id'].nunique() if not df.empty else 0} distinct runs; status: "
         + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())),
-        f"- run time, summed over runs: {wall:.1f} s (compile included)",
+        f"- run time, summed over runs: {wall:.1f} s in all (compiling included), of which "
+        f"{loop:.1f} s in the time loops (loop_time_s, the cost the speed tables use)",
         "",
     ]
     return lines
@@ -99,16 +139,16 @@ def _viscosity_section(df, swept, study: Study) -> list[str]:
     x = opts.x if opts else "kernel.f"
     missing = opts.missing_x if opts else 0.0
     out = []
-    for metric, title in (("nu_eff_ratio", "erfc fit, wall offset fitted"),
-                          ("nu_eff_ratio_fixed_offset", "erfc fit, wall at y = 0"),
-                          ("nu_delta_ratio", "from delta(0.01 U) at the last sample")):
+    for metric, title in ESTIMATORS:
         table = pivot_against(df, swept, metric, x, missing)
         if table is not None:
             out += [f"### {metric}: {title}", "", to_markdown(table)]
     if out:
         out = [f"## Effective viscosity nu_eff / nu against {x}", "",
                f"Per kernel, wall model and orientation (rows) and {x} (columns; a circular "
-               f"kernel counts as {missing:g}); mean ± std over seeds where repeated.", ""] + out
+               f"kernel counts as {missing:g}); mean ± std over seeds where repeated. Each "
+               f"table is one estimator; 'not diffusive': the run's profile is no diffusion "
+               f"profile, so that estimator gives no viscosity.", ""] + out
     return out
 
 
@@ -130,6 +170,9 @@ def _inviscid_section(df, swept) -> list[str]:
 
 def _runs_section(df, swept, study: Study) -> list[str]:
     out = ["## Runs by case", ""]
+    shown = [m for m in list(study.metrics) + TIMING if m in df.columns and m in METRIC_NOTES]
+    if shown:
+        out += [f"- `{m}`: {METRIC_NOTES[m]}" for m in dict.fromkeys(shown)] + [""]
     for case, g in df.groupby("case", sort=False):
         keys = [c for c in series_columns(g, swept, exclude=()) if c != "case"]
         metrics = [m for m in study.metrics if m in g.columns and g[m].notna().any()]
@@ -142,8 +185,19 @@ def _problems_section(df) -> list[str]:
     bad = df[~df["status"].isin(["ok"])]
     if bad.empty:
         return []
-    return ["## Unstable, failed and missing runs", "",
+    return ["## Decoupled, unstable, failed and missing runs", "",
             to_markdown(bad[["run_id", "case", "status", "reason"]]), ""]
+
+
+def _warnings_section(df) -> list[str]:
+    """The measures each run could not give, and why (a run's metrics.json ``warnings``)."""
+    if "warnings" not in df.columns:
+        return []
+    said = df[df["warnings"].notna() & (df["warnings"].astype(str) != "")]
+    if said.empty:
+        return []
+    return ["## Warnings: what the runs could not measure", "",
+            to_markdown(said[["run_id", "case", "status", "warnings"]]), ""]
 
 
 def _speed_section(df, swept, study: Study) -> list[str]:
@@ -178,6 +232,7 @@ def write_report(store, manifest: dict, df: pd.DataFrame) -> Path:
         lines += _speed_section(df, swept, study)
         lines += _runs_section(df, swept, study)
         lines += _problems_section(df)
+        lines += _warnings_section(df)
     if drawn:
         lines += ["## Figures", ""]
         for name, caption in drawn:

@@ -84,7 +84,7 @@ class _Progress:
 
     def __init__(self, name: str, total: int, show: bool):
         self.total, self.done = total, 0
-        self.counts = {"ok": 0, "unstable": 0, "failed": 0}
+        self.counts = {"ok": 0, "decoupled": 0, "unstable": 0, "failed": 0}
         self.bar = ProgressBar(f"study {name}") if show and total else None
 
     def __call__(self, job: Job, summary: dict) -> None:
@@ -94,7 +94,8 @@ class _Progress:
         if self.bar:
             c = self.counts
             self.bar.update(self.done / self.total, f"{self.done}/{self.total} runs: {c['ok']} ok, "
-                                                    f"{c['failed']} failed, {c['unstable']} unstable")
+                                                    f"{c['failed']} failed, {c['unstable']} unstable, "
+                                                    f"{c['decoupled']} decoupled")
 
     def close(self) -> None:
         if self.bar:

@@ -129,8 +129,9 @@ class NuEffFigure(_Strict):
 
 
 class SpeedAccuracyFigure(_Strict):
-    # Cost: any column of results.csv; error: |metric - target|.
-    cost: str = "wall_time_s"
+    # Cost: any column of results.csv (loop_time_s: the time loop without compilation, the
+    # cost of a method; wall_time_s includes compiling on a cold cache); error: |metric - target|.
+    cost: str = "loop_time_s"
     metric: str = "nu_eff_ratio"
     target: float = 1.0
 

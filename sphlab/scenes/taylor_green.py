@@ -1,0 +1,176 @@
+"""The Taylor-Green vortex: a doubly periodic box with no walls, the standard SPH viscosity test.
+
+    u = -U e^(-b t) cos(k x) sin(k y),   v = U e^(-b t) sin(k x) cos(k y),
+    k = 2 pi / L,   b = 2 nu k^2 = 8 pi^2 nu / L^2,
+
+an exact solution of the Navier-Stokes equations (with p = -rho U^2 e^(-2 b t)
+(cos 2kx + cos 2ky) / 4), so a scheme's viscosity shows in the decay rate of the amplitude
+alone, with no wall to place. The profile is the mode's amplitude across the box: particles
+binned in y, each bin's mean of -2 u cos(k x) (A(t) sin(k y) for the exact field). At every
+sample the amplitude A(t) is the least-squares projection of that profile on sin(k y).
+
+Metrics:
+
+    nu_eff, nu_eff_ratio, nu_excess   the decay rate of A over t >= ``fit_from`` (default one
+                                      eddy turnover, L / U) until A falls below
+                                      ``fit_min_amplitude`` A(0) (``decay_fit_until``):
+                                      nu_eff = b_fit L^2 / (8 pi^2) (nu_num if inviscid)
+    decay_fit_rms                     rms of log A about the fitted line (a decay that is not
+                                      exponential is no viscosity: no nu_eff above fit_max_rms)
+    amplitude_loss_early              1 - A(L/U) / (A(0) e^(-b L / U)): the amplitude lost in
+                                      the first eddy turnover beyond the exact viscous decay
+                                      (a lattice reorganising under the strain)
+    amplitude_intercept               the fitted line at t = 0 over A(0): the same loss, read
+                                      from the later decay
+    mode_rms                          rms of the last profile about A sin(k y), over A: how far
+                                      the flow has left the Taylor-Green mode
+
+Schemes with a pressure state start from their own equilibrium at rest, not from the exact
+pressure above, so they see an acoustic start-up too (docs/results.md).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from ..diagnostics.profiles import bin_edges, bin_profile
+from ..particles import Particles
+from ..space import Domain
+from .base import Scene, SceneParams, square_lattice
+from .rayleigh import with_ratio
+
+
+class TaylorGreenParams(SceneParams):
+    # Box side L in units of the paper's h: 50 gives PySPH's 50 particles per side at dx = 1.
+    length: float = Field(50.0, gt=0, description="side L of the periodic box")
+    u0: float = Field(1.0, gt=0, description="initial amplitude U")
+    # The decay fit's window starts here; null: one eddy turnover, L / U.
+    fit_from: float | None = Field(None, ge=0, description="start of the decay fit; null: L/U")
+    # The fit stops where A falls below this fraction of A(0): below it the particles' own
+    # velocity noise (a few per cent of U) is what the projection measures.
+    fit_min_amplitude: float = Field(0.05, gt=0, lt=1, description="end of the decay fit, A/A(0)")
+    # An exponential decay fits log A to ~1e-3; a vortex breaking up departs by 0.1 and more.
+    fit_max_rms: float = Field(0.05, gt=0, description="largest rms of log A read as nu")
+
+
+class TaylorGreen(Scene):
+    name = "taylor_green"
+    description = "Taylor-Green vortex in a doubly periodic box: viscosity without walls"
+    Params = TaylorGreenParams
+    default_t_end = 250.0  # five eddy turnovers L / U at L = 50, PySPH's t = 5
+    default_sample_every = 5.0
+
+    @property
+    def k(self) -> float:
+        return 2.0 * np.pi / self.params.length
+
+    def _n(self) -> int:
+        return max(int(round(self.params.length / self.params.dx)), 2)
+
+    def lattice_spacing(self) -> tuple[float, float]:
+        d = self.params.length / self._n()
+        return d, d
+
+    def check(self, plugins: dict) -> list[str]:
+        """The box must hold the neighbour search twice along each axis (minimum image)."""
+        kernel, scheme = plugins.get("kernel"), plugins.get("scheme")
+        if kernel is None:
+            return []
+        skin = getattr(getattr(scheme, "params", None), "skin", 0.3)
+        need = 2.0 * (kernel.radius + skin)
+        if self.params.length >= need:
+            return []
+        return [f"scene.length: {self.params.length:g} is too small for kernel {kernel.name!r}: "
+                f"the periodic box must be at least 2 (kernel radius {kernel.radius:g} + "
+                f"neighbour skin {skin:g}) = {need:g}; raise scene.length or lower kernel.h"]
+
+    def build(self, kernel, rng):
+        prm, n = self.params, self._n()
+        L = prm.length
+        d = L / n
+        x, y = square_lattice(0.0, L, n, 0.0, L, n)
+        x = (x + rng.uniform(-prm.jitter, prm.jitter, x.size) * d) % L
+        y = (y + rng.uniform(-prm.jitter, prm.jitter, y.size) * d) % L
+        p = Particles.allocate(x.size)
+        p.x[:], p.y[:] = x, y
+        p.m[:] = d * d
+        p.rho[:] = 1.0
+        return p, x.size, Domain((0.0, 0.0), (L, L), (True, True))
+
+    def initial_velocity(self, p, nf):
+        k, U = self.k, self.params.u0
+        x, y = p.x[:nf], p.y[:nf]
+        p.vx[:nf] = -U * np.cos(k * x) * np.sin(k * y)
+        p.vy[:nf] = U * np.sin(k * x) * np.cos(k * y)
+
+    def reference_speed(self) -> float:
+        return self.params.u0
+
+    def streamline_angle(self, x, y):
+        """The direction of the exact velocity (any branch: an axis is defined mod pi)."""
+        k = self.k
+        return np.arctan2(np.sin(k * x) * np.cos(k * y), -np.cos(k * x) * np.sin(k * y))
+
+    def profile(self, st):
+        nf, p = st.nf, st.p
+        edges = bin_edges(0.0, self.params.length, self.lattice_spacing()[1])
+        centers, mean, _ = bin_profile(p.y[:nf], -2.0 * p.vx[:nf] * np.cos(self.k * p.x[:nf]),
+                                       edges)
+        return centers, mean
+
+    def amplitude(self, y, profile) -> float:
+        """Least-squares A of profile = A sin(k y) over the finite bins."""
+        s = np.sin(self.k * np.asarray(y, float))
+        ok = np.isfinite(profile)
+        return float(np.sum(s[ok] * profile[ok]) / np.sum(s[ok] ** 2))
+
+    def measure(self, samples, nu):
+        prm = self.params
+        L, U = prm.length, prm.u0
+        t = np.array([s[0] for s in samples])
+        amp = np.array([self.amplitude(s[1], s[2]) for s in samples])
+        turn = L / U
+        b_exact = 8.0 * np.pi ** 2 * nu / L ** 2
+        out, warnings = {"nu": nu, "amplitude_final": amp[-1] / amp[0]}, []
+        y_last, u_last = samples[-1][1], samples[-1][2]
+        resid = u_last - amp[-1] * np.sin(self.k * y_last)
+        out["mode_rms"] = float(np.sqrt(np.nanmean(resid ** 2)) / abs(amp[-1])) if amp[-1] else None
+        at_turn = np.flatnonzero(np.isclose(t, turn, rtol=1e-6, atol=1e-9))
+        if at_turn.size:
+            out["amplitude_loss_early"] = float(1.0 - amp[at_turn[0]] / (amp[0] * np.exp(-b_exact * turn)))
+        else:
+            warnings.append(f"no amplitude_loss_early: no sample at one eddy turnover t = L/U = "
+                            f"{turn:g} (run.t_end, run.sample_every)")
+        start = (turn if prm.fit_from is None else prm.fit_from) * (1.0 - 1e-9)
+        # from the start on, up to the first sample whose amplitude is below the noise floor
+        low = np.flatnonzero(amp < prm.fit_min_amplitude * amp[0])
+        use = (t >= start) & (np.arange(t.size) < (low[0] if low.size else t.size))
+        if nu <= 0:
+            warnings.append("no nu_eff: the fluid is inviscid (viscosity.nu = 0); the decay of "
+                            "A is all numerical (amplitude_final)")
+        if use.sum() < 3:
+            warnings.append(f"no decay fit: fewer than 3 samples at t >= {start:g} before A "
+                            f"falls below {prm.fit_min_amplitude:g} A(0) (raise run.t_end, or "
+                            f"lower run.sample_every)")
+            out["warnings"] = warnings
+            return out
+        slope, icpt = np.polyfit(t[use], np.log(amp[use]), 1)
+        rms = float(np.sqrt(np.mean((np.log(amp[use]) - (icpt + slope * t[use])) ** 2)))
+        out["decay_fit_rms"] = rms
+        out["decay_fit_until"] = float(t[use][-1])
+        out["amplitude_intercept"] = float(np.exp(icpt) / amp[0])
+        nu_fit = -slope * L ** 2 / (8.0 * np.pi ** 2)
+        out["nu_decay"] = float(nu_fit)
+        if nu <= 0:
+            out["nu_num"] = float(nu_fit) if rms <= prm.fit_max_rms else None
+        else:
+            good = rms <= prm.fit_max_rms
+            with_ratio(out, "nu_eff", nu_fit if good else None, nu, "nu_eff_ratio", "nu_excess")
+            if not good:
+                out["nu_eff_flag"] = "not exponential"
+                warnings.append(f"nu_eff: not given: log A departs from a straight line by "
+                                f"{rms:.3g} rms, above scene.fit_max_rms = {prm.fit_max_rms:g} "
+                                f"(the vortex is not decaying as one mode)")
+        out["warnings"] = warnings
+        return out
