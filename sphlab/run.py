@@ -208,21 +208,23 @@ def _advance(cfg, scheme, st, plan, res, clock, monitor, progress) -> None:
     _record(st, scheme, res, U)
     t_loop = time.perf_counter()
     first = []
-    for k in range(1, plan.n_steps + 1):
-        ts = time.perf_counter()
-        scheme.step(st)
-        if k <= clock.FIRST:
-            first.append(time.perf_counter() - ts)
-        monitor.every_step(st)
-        if k % plan.sample_stride == 0 or k == plan.n_steps:
-            monitor.at_sample(st, _record(st, scheme, res, U))
-            if progress:
-                progress(k / plan.n_steps, f"t={st.t:.4g}")
-        if k in plan.snap_steps:
-            res.snapshots.append((st.t, _snapshot(st)))
-    excess = clock.excess(first)
-    clock.compile += excess
-    clock.loop = time.perf_counter() - t_loop - excess
+    try:
+        for k in range(1, plan.n_steps + 1):
+            ts = time.perf_counter()
+            scheme.step(st)
+            if k <= clock.FIRST:
+                first.append(time.perf_counter() - ts)
+            monitor.every_step(st)
+            if k % plan.sample_stride == 0 or k == plan.n_steps:
+                monitor.at_sample(st, _record(st, scheme, res, U))
+                if progress:
+                    progress(k / plan.n_steps, f"t={st.t:.4g}")
+            if k in plan.snap_steps:
+                res.snapshots.append((st.t, _snapshot(st)))
+    finally:  # an unstable run's loop is timed up to where it stopped
+        excess = clock.excess(first)
+        clock.compile += excess
+        clock.loop = time.perf_counter() - t_loop - excess
 
 
 def _record(st, scheme, res, U) -> dict:

@@ -81,13 +81,14 @@ class DensityHomogenization(Scheme):
                 f"corrector strength gives mach {self.params.mach:g}; give scheme.correction "
                 f"or scheme.bound_fraction"]
 
-    def corrector_strength(self, scene, kernel) -> float:
+    def corrector_strength(self, scene, kernel, resp=None) -> float:
         """C: ``correction`` as given, or derived from ``bound_fraction`` or ``mach`` on the
-        scene's lattice with this kernel (sphlab/schemes/corrector_stability.py)."""
+        scene's lattice with this kernel (sphlab/schemes/corrector_stability.py; ``resp``: the
+        lattice's response, if already computed)."""
         prm = self.params
         if prm.bound_fraction is None and prm.mach is None:
             return 1.0 if prm.correction is None else prm.correction
-        resp = lattice_response(kernel, *scene.lattice_spacing())
+        resp = resp or lattice_response(kernel, *scene.lattice_spacing())
         if prm.bound_fraction is not None:
             return prm.bound_fraction * correction_bound(resp, prm.iterations, prm.dt)
         return correction_for_mach(resp, prm.iterations, prm.dt, prm.mach,
@@ -96,8 +97,7 @@ class DensityHomogenization(Scheme):
     def describe(self, st) -> dict:
         """The corrector's strength as C, as a fraction of its linear stability bound on the
         scene's lattice, and as the effective Mach number of long waves (weakest direction)."""
-        prm = self.params
-        resp = lattice_response(st.kernel, *st.scene.lattice_spacing())
+        prm, resp = self.params, self._response
         return {"corrector_C": self.strength,
                 "corrector_bound_fraction": self.strength / correction_bound(resp, prm.iterations,
                                                                              prm.dt),
@@ -108,7 +108,8 @@ class DensityHomogenization(Scheme):
         rho_lattice = st.scene.lattice_density(st.kernel)
         rho0 = self.params.rho0 if self.params.rho0 is not None else rho_lattice
         self.rho0 = rho0 * (1.0 - self.params.background)
-        self.strength = self.corrector_strength(st.scene, st.kernel)
+        self._response = lattice_response(st.kernel, *st.scene.lattice_spacing())
+        self.strength = self.corrector_strength(st.scene, st.kernel, self._response)
         if not np.isfinite(self.strength):
             raise UserError(self.check({"scene": st.scene, "kernel": st.kernel}))
         nf, n = st.nf, len(st.p)
