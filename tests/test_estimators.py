@@ -157,3 +157,24 @@ def test_taylor_green_amplitude_of_the_initial_field():
     st.p, st.nf = p, nf
     y, u = scene.profile(st)
     assert scene.amplitude(y, u) == pytest.approx(1.0, rel=1e-9)
+
+
+def test_annulus_warns_when_the_profile_gains_or_loses_angular_momentum():
+    """1-D diffusion conserves int u r^2 dr: exactly diffused profiles raise no warning; a
+    profile that also lost 3 % of its angular momentum (a torque) does, and nu_num stays."""
+    from sphlab.diagnostics.diffusion import annulus as diffuse_annulus
+    from sphlab.scenes.annulus import Annulus, AnnulusParams
+
+    scene = Annulus(AnnulusParams())
+    r = np.arange(26.5, 40.0, 1.0)
+    u0 = 26.0 / r
+    times = np.arange(0.0, 1001.0, 100.0)
+    exact = [(t, r, diffuse_annulus(r, u0, 0.01, t, 26.0, 40.0)) for t in times]
+    m = scene.measure(exact, 0.0)
+    assert abs(m["profile_angular_momentum_drift"]) < 1e-3
+    assert m["warnings"] == []
+    assert m["nu_num"] == pytest.approx(0.01, rel=0.05)
+    torqued = [(t, r, u * (1 - 0.03 * t / 1000.0)) for t, r, u in exact]
+    m = scene.measure(torqued, 0.0)
+    assert m["profile_angular_momentum_drift"] == pytest.approx(-0.03, abs=2e-3)
+    assert "absorbs a torque" in m["warnings"][0]

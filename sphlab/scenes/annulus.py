@@ -20,6 +20,10 @@ from ..space import Domain
 from .base import Scene, SceneParams
 
 
+# A drift of the profile's angular momentum beyond this is no longer round-off of the binning.
+MAX_TORQUE_DRIFT = 0.005
+
+
 class AnnulusParams(SceneParams):
     r_in: float = Field(26.0, gt=0, description="inner wall radius")
     # The paper does not print the outer radius: the smallest that leaves nu_num unchanged.
@@ -147,8 +151,20 @@ class Annulus(Scene):
         profiles = np.array([s[2] for s in samples[1:]])
         fit = diffusion.fit_nu(diffusion.annulus, r, u_init, times, profiles, prm.r_in, prm.r_out)
         u_end = samples[-1][2]
+        # The 1-D model conserves int u r^2 dr; a torque on the fluid (an anisotropic kernel's
+        # non-central pair forces) changes it, and the fit then reads the torque as viscosity.
+        ok = np.isfinite(u_end) & np.isfinite(samples[0][2])
+        l0, l1 = (np.sum((s[2] * r * r)[ok]) for s in (samples[0], samples[-1]))
+        drift = float((l1 - l0) / l0) if l0 else 0.0
+        warnings = []
+        if abs(drift) > MAX_TORQUE_DRIFT:
+            warnings.append(f"nu_num: the profile's angular momentum changed by {100 * drift:.2g} % "
+                            f"over the run, which 1-D diffusion cannot do: nu_num also absorbs a "
+                            f"torque on the fluid (non-central pair forces)")
         return {
             "nu_num": fit["nu_num"],
             "nu_num_rms": fit["rms"],
             "velocity_retention": float(u_end[0] / samples[0][2][0]),
+            "profile_angular_momentum_drift": drift,
+            "warnings": warnings,
         }

@@ -14,6 +14,10 @@ from ..diagnostics import diffusion
 from .channel import ChannelParams, ChannelScene
 
 
+# A change of the profile's mean velocity beyond this is more than the binning's round-off.
+MAX_MOMENTUM_DRIFT = 0.005
+
+
 class ParabolicParams(ChannelParams):
     c1: float = Field(-2.84e-3, description="C1 of u0 = C1 y^2 + C2 y")
     c2: float = Field(1.07e-1, description="C2 of u0 = C1 y^2 + C2 y")
@@ -45,8 +49,18 @@ class ParabolicChannel(ChannelScene):
         fit = diffusion.fit_nu(diffusion.channel, y, u_init, times, profiles,
                                0.0, self.params.height)
         u_end = samples[-1][2]
+        # 1-D diffusion between slip walls conserves the mean velocity; a wall that drags the
+        # flow changes it, and the fit then reads the drag as viscosity.
+        drift = float(np.nanmean(u_end) / np.nanmean(samples[0][2]) - 1.0)
+        warnings = []
+        if abs(drift) > MAX_MOMENTUM_DRIFT:
+            warnings.append(f"nu_num: the mean velocity changed by {100 * drift:.2g} % over the "
+                            f"run, which diffusion between slip walls cannot do: nu_num also "
+                            f"absorbs a wall drag")
         return {
             "nu_num": fit["nu_num"],
             "nu_num_rms": fit["rms"],
             "velocity_retention": float(np.nanmax(u_end) / np.nanmax(samples[0][2])),
+            "profile_momentum_drift": drift,
+            "warnings": warnings,
         }
