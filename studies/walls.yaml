@@ -37,4 +37,4 @@ metrics: [nu_eff_ratio, wall_offset, nu_eff_ratio_fixed_offset, nu_flux_ratio,
           nu_flux_ratio_inner, nu_flux_ratio_outer, nu_delta_ratio, fit_rms,
           velocity_retention, near_wall_retention]
 figures:
-  stability_map: {x: wall_model.no_slip, y: wall_model.wall_density}
+  profiles: {}     # the uniform flow per wall model and density: the paper's Fig. 8

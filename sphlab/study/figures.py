@@ -26,7 +26,8 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..diagnostics.fits import delta_thickness  # noqa: E402
-from .frame import STATUS_ORDER, label, numeric, series_columns, short  # noqa: E402
+from .frame import (STATUS_ORDER, distinct_columns, label, numeric, readable,  # noqa: E402
+                    series_columns)
 
 DELTA_COEF = 3.6428  # delta(0.01 U) = 2 erfcinv(0.01) sqrt(nu t), Stokes' first problem
 STATUS_STYLE = {"ok": ("o", "tab:green"), "decoupled": ("D", "tab:purple"),
@@ -35,20 +36,41 @@ STATUS_STYLE = {"ok": ("o", "tab:green"), "decoupled": ("D", "tab:purple"),
 
 
 def _save(fig, path: Path) -> None:
-    """Lay the figure out, write it atomically and close it."""
-    fig.tight_layout()
+    """Write the figure atomically, its legends outside the axes included whole (the layout
+    engine is matplotlib's constrained layout, set where the figure is made), and close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    fig.savefig(tmp, dpi=110, bbox_inches="tight")
     plt.close(fig)
     tmp.replace(path)
 
 
+def _figure(ncols=1, nrows=1, width=6.0, height=4.2, **kw):
+    return plt.subplots(nrows, ncols, figsize=(width, height), layout="constrained",
+                        squeeze=False, **kw)
+
+
+def _legend(ax, **kw) -> None:
+    """The legend to the right of the axes, never over the data."""
+    handles, labels = ax.get_legend_handles_labels()
+    if handles:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                  ncol=1 if len(handles) <= 16 else 2, **kw)
+
+
+def _series_labels(df: pd.DataFrame, groups: list[str]) -> tuple[list, list[str]]:
+    """(the groups of df by ``groups``, the fewest columns that tell them apart in a label)."""
+    parts = list(df.groupby(groups, dropna=False, sort=True)) if groups else [((), df)]
+    firsts = pd.DataFrame([sub.iloc[0] for _, sub in parts]) if groups else df.head(1)
+    return parts, distinct_columns(firsts, groups) if groups else []
+
+
 def _lines_by_group(ax, df, x, y, groups, **kw):
-    for key, sub in df.groupby(groups, dropna=False, sort=True) if groups else [((), df)]:
+    parts, cols = _series_labels(df, groups)
+    for key, sub in parts:
         g = sub.assign(_x=x[sub.index], _y=y[sub.index]).groupby("_x")["_y"]
         mean, std = g.mean(), g.std().fillna(0.0)
-        lab = label(sub.iloc[0], groups) if groups else None
+        lab = label(sub.iloc[0], cols) if groups else None
         ax.errorbar(mean.index, mean.values, yerr=std.values, marker="o", ms=4, capsize=2,
                     label=lab, **kw)
 
@@ -61,21 +83,25 @@ def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
         return []
     x = numeric(ok, opts.x, opts.missing_x)
     groups = series_columns(ok, swept, exclude=("seed", opts.x))
-    fig, ax = plt.subplots(figsize=(6, 4.2))
+    fig, axes = _figure()
+    ax = axes[0][0]
     _lines_by_group(ax, ok, x, numeric(ok, opts.metric), groups)
     bad = df[df["status"].isin(["unstable", "failed", "decoupled"])]
     if not bad.empty:
         ax.plot(numeric(bad, opts.x, opts.missing_x), np.full(len(bad), ax.get_ylim()[1]), "x",
                 color="tab:red", label="unstable / failed / decoupled")
-    ax.axhline(1.0, color="k", lw=0.8, ls="--")
-    ax.set_xlabel(opts.x + (f" (runs without it at {opts.missing_x:g})" if opts.missing_x == 0 else ""))
-    ax.set_ylabel(opts.metric)
-    ax.set_title(f"effective viscosity against {opts.x}", fontsize=10)
-    if groups or not bad.empty:
-        ax.legend(fontsize=7)
+    ratio = "ratio" in opts.metric
+    ax.axhline(1.0 if ratio else 0.0, color="k", lw=0.8, ls="--",
+               label="exact: nu_eff = nu" if ratio else "exact: no excess")
+    xlabel = readable(opts.x)
+    if opts.x not in ("kernel.f",) and opts.missing_x is not None:
+        xlabel += f" (runs without it at {opts.missing_x:g})"
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(readable(opts.metric))
+    _legend(ax)
     _save(fig, out / "nu_eff_vs_f.png")
-    return [("nu_eff_vs_f.png", f"{opts.metric} against {opts.x}; dashed: exact (1); error bars: "
-                                "spread over seeds")]
+    return [("nu_eff_vs_f.png", f"{readable(opts.metric)} against {readable(opts.x)}; dashed: "
+                                "the exact value; error bars: spread over seeds")]
 
 
 def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
@@ -98,24 +124,32 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     ok = ok[np.isfinite(ok["_cost"]) & np.isfinite(ok["_err"]) & (ok["_cost"] > 0)]
     if ok.empty:
         return []
-    groups = series_columns(ok, swept)
-    fig, ax = plt.subplots(figsize=(6, 4.2))
-    for key, sub in ok.groupby(groups, dropna=False) if groups else [((), ok)]:
+    groups = series_columns(ok, swept, exclude=("seed",) + tuple(_numeric_axes(ok, swept)))
+    fig, axes = _figure()
+    ax = axes[0][0]
+    parts, cols = _series_labels(ok, groups)
+    for key, sub in parts:
         ax.scatter(sub["_cost"], sub["_err"].clip(lower=1e-6), s=18,
-                   label=label(sub.iloc[0], groups[:3]) if groups else None)
+                   label=label(sub.iloc[0], cols) if groups else None)
     front = pareto_front(ok["_cost"].to_numpy(), ok["_err"].to_numpy())
     fc, fe = ok["_cost"].to_numpy()[front], ok["_err"].clip(lower=1e-6).to_numpy()[front]
     ax.step(fc, fe, where="post", color="k", lw=1)
     ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel(opts.cost)
-    ax.set_ylabel(f"|{opts.metric} - {opts.target:g}|")
-    ax.set_title("cost against accuracy", fontsize=10)
-    ax.legend(fontsize=6)
+    ax.set_xlabel(readable(opts.cost))
+    ax.set_ylabel(f"error |{opts.metric} - {opts.target:g}|")
+    _legend(ax)
     _save(fig, out / "speed_accuracy.png")
-    return [("speed_accuracy.png", f"{opts.cost} against |{opts.metric} - {opts.target:g}| for "
-                                   "the runs that finished; circled: the Pareto front")]
+    return [("speed_accuracy.png", f"{readable(opts.cost)} against |{opts.metric} - "
+                                   f"{opts.target:g}| for the runs that finished; circled: the "
+                                   "Pareto front (no run is both cheaper and more accurate)")]
+
+
+def _numeric_axes(df: pd.DataFrame, swept: list) -> list[str]:
+    """Swept keys that are numbers (dx, N, f, ...): points along them share a series."""
+    return [k for k in swept if k in df.columns and numeric(df, k).notna().all()
+            and df[k].nunique() > 1]
 
 
 def _axis(df: pd.DataFrame, col: str, missing: float) -> tuple[pd.Series, list | None]:
@@ -146,11 +180,15 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
     (x, xcats), (y, ycats) = _axis(d, opts.x, opts.missing), _axis(d, opts.y, opts.missing)
     d = d.assign(_x=x, _y=y)
     groups = series_columns(d, swept, exclude=("seed", opts.x, opts.y))
-    panels = list(d.groupby(groups, dropna=False)) if groups else [((), d)]
+    panels, cols = _series_labels(d, groups)
     panels = panels[:6]
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels) + 1, 3.6), squeeze=False)
+    ncols = min(len(panels), 3)
+    nrows = -(-len(panels) // ncols)
+    fig, axes = _figure(ncols, nrows, width=3.7 * ncols + 1.2, height=3.4 * nrows)
     names = {v: k for k, v in STATUS_ORDER.items()}
-    for ax, (key, sub) in zip(axes[0], panels):
+    for ax in axes.ravel()[len(panels):]:
+        ax.set_visible(False)
+    for ax, (key, sub) in zip(axes.ravel(), panels):
         worst = sub.assign(_rank=sub["status"].map(STATUS_ORDER).fillna(3)) \
             .groupby(["_x", "_y"])["_rank"].max().reset_index()
         for rank, cell in worst.groupby("_rank"):
@@ -160,10 +198,16 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
         for cats, set_ticks in ((xcats, ax.set_xticks), (ycats, ax.set_yticks)):
             if cats:
                 set_ticks(range(len(cats)), cats, fontsize=7)
-        ax.set_xlabel(opts.x)
-        ax.set_ylabel(opts.y)
-        ax.set_title(label(sub.iloc[0], groups) if groups else "status", fontsize=8)
-        ax.legend(fontsize=7)
+        ax.set_xlabel(readable(opts.x), fontsize=8)
+        ax.set_ylabel(readable(opts.y), fontsize=8)
+        ax.set_title(label(sub.iloc[0], cols) if groups else "status", fontsize=8)
+        ax.margins(0.15)
+    seen = {}
+    for ax in axes.ravel()[:len(panels)]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(lab, h)
+    order = sorted(seen, key=lambda k: STATUS_ORDER.get(k, 9))
+    fig.legend([seen[k] for k in order], order, loc="outside right upper", fontsize=8)
     _save(fig, out / name)
     return [(name, f"status over {opts.x} and {opts.y} (the worst over seeds and other runs in a "
                    "cell)")]
@@ -196,7 +240,8 @@ def _series(df, scene: str, swept: list, opts):
         sub = sub.sort_values("seed", kind="stable")
     cols = series_columns(sub, swept)
     firsts = sub.groupby(cols, dropna=False, sort=False).head(1) if cols else sub.head(1)
-    return [row for _, row in firsts.iterrows()][: opts.max_series], cols
+    firsts = firsts.head(opts.max_series)
+    return [row for _, row in firsts.iterrows()], distinct_columns(firsts, cols)
 
 
 def _pick_times(times: np.ndarray, n: int) -> np.ndarray:
@@ -205,10 +250,15 @@ def _pick_times(times: np.ndarray, n: int) -> np.ndarray:
 
 
 def _evolution_panels(store, rows, cols, coord, opts, out, name, caption, solid_body=False):
-    fig, axes = plt.subplots(1, len(rows), figsize=(3.4 * len(rows) + 0.6, 4.4), squeeze=False,
-                             sharey=True)
+    """u against the profile coordinate at a few times, one panel per series, three a row."""
+    ncols = min(len(rows), 3)
+    nrows = -(-len(rows) // ncols)
+    fig, axes = _figure(ncols, nrows, width=3.5 * ncols + 1.4, height=3.6 * nrows, sharex=True,
+                        sharey=True)
+    for ax in axes.ravel()[len(rows):]:
+        ax.set_visible(False)
     drawn = 0
-    for ax, row in zip(axes[0], rows):
+    for ax, row in zip(axes.ravel(), rows):
         prof = _profiles(store, row["run_id"])
         if prof is None:
             continue
@@ -226,10 +276,12 @@ def _evolution_panels(store, rows, cols, coord, opts, out, name, caption, solid_
             ax.plot(omega * r, r, ":", color="k", label="solid body")
         ax.set_title(label(row, cols) + ("" if row["status"] == "ok" else f" ({row['status']})"),
                      fontsize=8)
-        ax.set_xlabel("u_theta" if coord == "r" else "u")
-        ax.legend(fontsize=6)
+        ax.set_xlabel("u_theta / U" if coord == "r" else "u / U")
         drawn += 1
-    axes[0][0].set_ylabel(coord)
+    for ax in axes[:, 0]:
+        ax.set_ylabel(f"{coord} (h)")
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside right upper", fontsize=7)
     if not drawn:
         plt.close(fig)
         return []
@@ -258,7 +310,8 @@ def fig15(store, df, swept, opts, out):
 
 def fig10(store, df, swept, opts, out):
     rows, cols = _series(df, "parabolic_channel", swept, opts)
-    fig, ax = plt.subplots(figsize=(5, 5))
+    fig, axes = _figure(width=6.0, height=4.6)
+    ax = axes[0][0]
     drawn, t_last = 0, None
     for row in rows:
         prof = _profiles(store, row["run_id"])
@@ -276,10 +329,9 @@ def fig10(store, df, swept, opts, out):
     if not drawn:
         plt.close(fig)
         return []
-    ax.set_xlabel("u")
-    ax.set_ylabel("y")
-    ax.set_title("inviscid parabolic flow: u(y) at the last sample", fontsize=9)
-    ax.legend(fontsize=6)
+    ax.set_xlabel("u / U")
+    ax.set_ylabel("y (h)")
+    _legend(ax)
     _save(fig, out / "fig10_parabolic.png")
     return [("fig10_parabolic.png", "parabolic inviscid flow: u(y) at the last sample against the "
                                     "initial profile (paper Fig. 10)")]
@@ -326,13 +378,15 @@ def _fig12_series(df, swept, opts):
 
 def fig12(store, df, swept, opts, out):
     rows, cols = _fig12_series(df, swept, opts)
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    drawn, nu, t_max = 0, np.nan, 0.0
+    fig, axes = _figure()
+    ax = axes[0][0]
+    drawn, nus, t_max = 0, set(), 0.0
     for row in rows:
         prof = _profiles(store, row["run_id"])
         if prof is None:
             continue
         nu, U = _rayleigh_nu_u(store, row)
+        nus.add(nu)
         ts, deltas = _delta_series(prof, U)
         ax.plot(ts, deltas, "o-", ms=3, lw=1, label=label(row, cols))
         t_max = max(t_max, ts.max(initial=0.0))
@@ -340,13 +394,13 @@ def fig12(store, df, swept, opts, out):
     if not drawn:
         plt.close(fig)
         return []
-    if np.isfinite(nu) and t_max > 0:
-        t = np.linspace(0, t_max, 200)
-        ax.plot(t, DELTA_COEF * np.sqrt(nu * t), "k-", lw=1.2, label=f"theory, nu = {nu:g}")
-    ax.set_xlabel("t")
-    ax.set_ylabel("delta (u = 0.01 U)")
-    ax.set_title("Rayleigh flow: boundary-layer thickness", fontsize=9)
-    ax.legend(fontsize=6, loc="lower right")
+    t = np.linspace(0, t_max, 200)
+    for nu in sorted(n for n in nus if np.isfinite(n)):
+        ax.plot(t, DELTA_COEF * np.sqrt(nu * t), "k-", lw=1.2,
+                label=f"theory 3.6428 sqrt(nu t), nu = {nu:g}")
+    ax.set_xlabel("t (h / U)")
+    ax.set_ylabel("delta, where u = 0.01 U (h)")
+    _legend(ax)
     _save(fig, out / "fig12_delta_t.png")
     return [("fig12_delta_t.png", "Rayleigh flow: boundary-layer thickness delta(0.01 U) against t, "
                                   "solid: theory 3.6428 sqrt(nu t) (paper Fig. 12)")]
@@ -357,9 +411,11 @@ def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
     if sub.empty:
         return []
     groups = series_columns(sub, swept, exclude=("seed", x))
-    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    fig, axes = _figure()
+    ax = axes[0][0]
     theory = []
-    for key, g in sub.groupby(groups, dropna=False) if groups else [((), sub)]:
+    parts, cols = _series_labels(sub, groups)
+    for key, g in parts:
         fs, ds = [], []
         for _, row in g.iterrows():
             prof = _profiles(store, row["run_id"])
@@ -374,15 +430,15 @@ def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
         if fs:
             order = np.argsort(fs)
             ax.plot(np.array(fs)[order], np.array(ds)[order], "o-", ms=4,
-                    label=label(g.iloc[0], groups) if groups else None)
+                    label=label(g.iloc[0], cols) if groups else None)
     if not theory:
         plt.close(fig)
         return []
-    ax.axhline(np.mean(theory), color="k", lw=1.2, label="theory")
-    ax.set_xlabel(f"{short(x)} (circular kernel: 0)")
-    ax.set_ylabel("delta at the last sample")
-    ax.set_title("Rayleigh flow: boundary-layer thickness against f", fontsize=9)
-    ax.legend(fontsize=6)
+    for d in sorted(set(np.round(theory, 6))):
+        ax.axhline(d, color="k", lw=1.2, label=f"theory 3.6428 sqrt(nu t) = {d:.3g}")
+    ax.set_xlabel(readable(x))
+    ax.set_ylabel("delta at the last sample (h)")
+    _legend(ax)
     _save(fig, out / "fig13_delta_f.png")
     return [("fig13_delta_f.png", "Rayleigh flow: delta(0.01 U) at the last sample against the "
                                   "flattening f; line: theory (paper Fig. 13)")]

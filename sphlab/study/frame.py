@@ -45,8 +45,63 @@ def fmt(v) -> str:
     return str(v)
 
 
+# How a label names a column's value: by the value alone, or with a short key before it.
+BARE = ("case", "kernel.name", "scheme.name", "scene.name")
+KEY_NAMES = {"orientation.name": "axes", "wall_model.name": "walls", "viscosity.name": "viscosity"}
+# Columns a label leaves out first when the others still tell the series apart.
+DROP_FIRST = ["viscosity.name", "scene.name", "scheme.name", "wall_model.name", "case"]
+
+
+def _part(row, col: str) -> str:
+    if col in BARE:
+        return fmt(row[col])
+    return f"{KEY_NAMES.get(col, col.rsplit('.', 1)[-1])} {fmt(row[col])}"
+
+
 def label(row, cols: list[str]) -> str:
-    return ", ".join(f"{short(c)} {fmt(row[c])}" for c in cols) if cols else str(row.get("case", ""))
+    return ", ".join(_part(row, c) for c in cols) if cols else str(row.get("case", ""))
+
+
+def distinct_columns(rows: pd.DataFrame, cols: list[str]) -> list[str]:
+    """The fewest of ``cols`` whose values still tell ``rows`` (one per series) apart: a label
+    need not repeat what another column already says (a case that fixes the kernel, ...)."""
+    def n_distinct(cs):
+        return rows[cs].astype(str).drop_duplicates().shape[0] if cs else 1
+
+    keep, target = list(cols), n_distinct(list(cols))
+    order = [c for c in DROP_FIRST if c in keep] + [c for c in keep if c not in DROP_FIRST]
+    for c in order:
+        trial = [k for k in keep if k != c]
+        if trial and n_distinct(trial) == target:
+            keep = trial
+    return keep
+
+
+# Axis labels a reader understands, with units (lengths in h, speeds in U, times in h / U).
+READABLE = {
+    "kernel.f": "flattening f (circular kernel: 0)",
+    "kernel.h": "smoothing length h (spacings)",
+    "scene.dx": "particle spacing dx (h)",
+    "scene.length": "periodic length (h)",
+    "scheme.dt": "time step dt (h / U)",
+    "scheme.iterations": "corrector iterations N",
+    "scheme.bound_fraction": "C / linear stability bound",
+    "scheme.correction": "corrector strength C",
+    "viscosity.nu": "viscosity nu (U h)",
+    "nu_eff_ratio": "nu_eff / nu (erfc fit, no-slip plane fitted)",
+    "nu_eff_ratio_fixed_offset": "nu_eff / nu (erfc fit, plane at the wall surface)",
+    "nu_flux_ratio": "nu_flux / nu (momentum flux)",
+    "nu_delta_ratio": "nu_delta / nu (delta(0.01 U), the paper's)",
+    "nu_excess": "nu_eff - nu (U h)",
+    "nu_num": "numerical viscosity nu_num (U h)",
+    "loop_time_s": "time loop (s, compilation excluded)",
+    "wall_time_s": "whole run (s, compilation included)",
+    "orientation.name": "orientation strategy",
+}
+
+
+def readable(col: str) -> str:
+    return READABLE.get(col, col)
 
 
 def numeric(df: pd.DataFrame, col: str, missing: float | None = None) -> pd.Series:
