@@ -102,4 +102,4 @@ figures:
   nu_eff_vs_f: {x: kernel.f}
   speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
   stability_map: {x: kernel.f, y: orientation.name}
-  profiles: {}
+  profiles: {max_series: 9}

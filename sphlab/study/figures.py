@@ -65,14 +65,22 @@ def _series_labels(df: pd.DataFrame, groups: list[str]) -> tuple[list, list[str]
     return parts, distinct_columns(firsts, groups) if groups else []
 
 
+MARKERS = "osD^v<>ph*"
+
+
+def _style(k: int) -> dict:
+    """The k-th series' colour and marker: ten colours, then the next marker."""
+    return {"color": plt.get_cmap("tab10")(k % 10), "marker": MARKERS[(k // 10) % len(MARKERS)]}
+
+
 def _lines_by_group(ax, df, x, y, groups, **kw):
     parts, cols = _series_labels(df, groups)
-    for key, sub in parts:
+    for k, (key, sub) in enumerate(parts):
         g = sub.assign(_x=x[sub.index], _y=y[sub.index]).groupby("_x")["_y"]
         mean, std = g.mean(), g.std().fillna(0.0)
         lab = label(sub.iloc[0], cols) if groups else None
-        ax.errorbar(mean.index, mean.values, yerr=std.values, marker="o", ms=4, capsize=2,
-                    label=lab, **kw)
+        ax.errorbar(mean.index, mean.values, yerr=std.values, ms=4, capsize=2, label=lab,
+                    **_style(k), **kw)
 
 
 def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
@@ -128,9 +136,9 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     fig, axes = _figure()
     ax = axes[0][0]
     parts, cols = _series_labels(ok, groups)
-    for key, sub in parts:
+    for k, (key, sub) in enumerate(parts):
         ax.scatter(sub["_cost"], sub["_err"].clip(lower=1e-6), s=18,
-                   label=label(sub.iloc[0], cols) if groups else None)
+                   label=label(sub.iloc[0], cols) if groups else None, **_style(k))
     front = pareto_front(ok["_cost"].to_numpy(), ok["_err"].to_numpy())
     fc, fe = ok["_cost"].to_numpy()[front], ok["_err"].clip(lower=1e-6).to_numpy()[front]
     ax.step(fc, fe, where="post", color="k", lw=1)
@@ -148,8 +156,8 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
 
 def _numeric_axes(df: pd.DataFrame, swept: list) -> list[str]:
     """Swept keys that are numbers (dx, N, f, ...): points along them share a series."""
-    return [k for k in swept if k in df.columns and numeric(df, k).notna().all()
-            and df[k].nunique() > 1]
+    return [k for k in swept if k in df.columns and df[k].nunique() > 1
+            and numeric(df, k).notna().sum() == df[k].notna().sum()]
 
 
 def _axis(df: pd.DataFrame, col: str, missing: float) -> tuple[pd.Series, list | None]:
@@ -388,7 +396,7 @@ def fig12(store, df, swept, opts, out):
         nu, U = _rayleigh_nu_u(store, row)
         nus.add(nu)
         ts, deltas = _delta_series(prof, U)
-        ax.plot(ts, deltas, "o-", ms=3, lw=1, label=label(row, cols))
+        ax.plot(ts, deltas, "-", ms=3, lw=1, label=label(row, cols), **_style(drawn))
         t_max = max(t_max, ts.max(initial=0.0))
         drawn += 1
     if not drawn:
@@ -415,7 +423,7 @@ def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
     ax = axes[0][0]
     theory = []
     parts, cols = _series_labels(sub, groups)
-    for key, g in parts:
+    for k, (key, g) in enumerate(parts):
         fs, ds = [], []
         for _, row in g.iterrows():
             prof = _profiles(store, row["run_id"])
@@ -429,12 +437,12 @@ def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
                 theory.append(DELTA_COEF * np.sqrt(nu * ts[-1]))
         if fs:
             order = np.argsort(fs)
-            ax.plot(np.array(fs)[order], np.array(ds)[order], "o-", ms=4,
-                    label=label(g.iloc[0], cols) if groups else None)
+            ax.plot(np.array(fs)[order], np.array(ds)[order], "-", ms=4,
+                    label=label(g.iloc[0], cols) if groups else None, **_style(k))
     if not theory:
         plt.close(fig)
         return []
-    for d in sorted(set(np.round(theory, 6))):
+    for d in sorted({float(f"{d:.3g}") for d in theory}):
         ax.axhline(d, color="k", lw=1.2, label=f"theory 3.6428 sqrt(nu t) = {d:.3g}")
     ax.set_xlabel(readable(x))
     ax.set_ylabel("delta at the last sample (h)")

@@ -49,17 +49,19 @@ def fmt(v) -> str:
 BARE = ("case", "kernel.name", "scheme.name", "scene.name")
 KEY_NAMES = {"orientation.name": "axes", "wall_model.name": "walls", "viscosity.name": "viscosity"}
 # Columns a label leaves out first when the others still tell the series apart.
-DROP_FIRST = ["viscosity.name", "scene.name", "scheme.name", "wall_model.name", "case"]
+DROP_FIRST = ["viscosity.name", "scene.name", "scheme.name", "wall_model.name"]
 
 
 def _part(row, col: str) -> str:
-    if col in BARE:
+    if col in BARE or not fmt(row[col]):
         return fmt(row[col])
     return f"{KEY_NAMES.get(col, col.rsplit('.', 1)[-1])} {fmt(row[col])}"
 
 
 def label(row, cols: list[str]) -> str:
-    return ", ".join(_part(row, c) for c in cols) if cols else str(row.get("case", ""))
+    """The series' name: its values of ``cols`` (a run without a key, M4's f, leaves it out)."""
+    parts = [_part(row, c) for c in cols]
+    return ", ".join(p for p in parts if p) if cols else str(row.get("case", ""))
 
 
 def distinct_columns(rows: pd.DataFrame, cols: list[str]) -> list[str]:
@@ -69,7 +71,10 @@ def distinct_columns(rows: pd.DataFrame, cols: list[str]) -> list[str]:
         return rows[cs].astype(str).drop_duplicates().shape[0] if cs else 1
 
     keep, target = list(cols), n_distinct(list(cols))
-    order = [c for c in DROP_FIRST if c in keep] + [c for c in keep if c not in DROP_FIRST]
+    # plugin names and the study's own case names say most: they go last
+    rest = [c for c in keep if c not in DROP_FIRST and c != "case"]
+    order = ([c for c in DROP_FIRST if c in keep] + [c for c in rest if not c.endswith(".name")]
+             + [c for c in rest if c.endswith(".name")] + [c for c in keep if c == "case"])
     for c in order:
         trial = [k for k in keep if k != c]
         if trial and n_distinct(trial) == target:
