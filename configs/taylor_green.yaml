@@ -15,3 +15,10 @@ kernel:
 viscosity:
   name: morris
   nu: 0.5
+run:
+  monitor:
+    # The profile is a projection on the mode; while a square lattice reorganises under the
+    # first strain (t ~ 3-6) its bin-to-bin noise reaches 0.05-0.1 U in every scheme, and the
+    # runs then decay smoothly. The channels' 0.05 would end them there; noise_final and the
+    # decay fit's residual say whether a run stays noisy.
+    max_noise: 0.15
