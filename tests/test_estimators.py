@@ -178,3 +178,21 @@ def test_annulus_warns_when_the_profile_gains_or_loses_angular_momentum():
     m = scene.measure(torqued, 0.0)
     assert m["profile_angular_momentum_drift"] == pytest.approx(-0.03, abs=2e-3)
     assert "absorbs a torque" in m["warnings"][0]
+
+
+def test_a_noisy_channel_profile_gives_no_numerical_viscosity():
+    from sphlab.diagnostics.diffusion import channel
+    from sphlab.scenes.parabolic_channel import ParabolicChannel, ParabolicParams
+
+    scene = ParabolicChannel(ParabolicParams())
+    y = np.arange(0.5, 37.68, 0.99)
+    u0 = scene.u0(y)
+    rng = np.random.default_rng(0)
+    times = np.arange(0.0, 2401.0, 240.0)
+    clean = [(t, y, channel(y, u0, 0.05, t, 0.0, 37.68)) for t in times]
+    m = scene.measure(clean, 0.0)
+    assert m["nu_num"] == pytest.approx(0.05, rel=0.02) and "nu_num_flag" not in m
+    noisy = [(t, y, u + (rng.normal(0, 0.08, y.size) if t > 0 else 0)) for t, y, u in clean]
+    m = scene.measure(noisy, 0.0)
+    assert m["nu_num"] is None and m["nu_num_flag"] == "not diffusive"
+    assert any("not diffusive" in w for w in m["warnings"])

@@ -30,6 +30,9 @@ class AnnulusParams(SceneParams):
     r_out: float = Field(40.0, gt=0, description="outer wall radius")
     circulation: float = Field(26.0, gt=0, description="C of u_theta = C / r")
     centripetal: bool = Field(True, description="add the paper's centripetal predictor term")
+    # Diffusion fits the annulus profiles to 0.006-0.033 U; above 0.05 U (the shear axes'
+    # 0.07, with 15 % of the angular momentum lost) the profile is no diffusion profile.
+    fit_max_rms: float = Field(0.05, gt=0, description="largest nu_num fit rms (U) read as nu")
 
     @model_validator(mode="after")
     def _radii(self):
@@ -157,13 +160,19 @@ class Annulus(Scene):
         l0, l1 = (np.sum((s[2] * r * r)[ok]) for s in (samples[0], samples[-1]))
         drift = float((l1 - l0) / l0) if l0 else 0.0
         warnings = []
+        good = fit["rms"] <= prm.fit_max_rms * self.reference_speed()
+        if not good:
+            warnings.append(f"nu_num: not given: the diffusion fit's rms residual {fit['rms']:.3g} U "
+                            f"exceeds scene.fit_max_rms = {prm.fit_max_rms:g} U: the profile is "
+                            f"not diffusive")
         if abs(drift) > MAX_TORQUE_DRIFT:
             warnings.append(f"nu_num: the profile's angular momentum changed by {100 * drift:.2g} % "
                             f"over the run, which 1-D diffusion cannot do: nu_num also absorbs a "
                             f"torque on the fluid (non-central pair forces)")
         return {
-            "nu_num": fit["nu_num"],
+            "nu_num": fit["nu_num"] if good else None,
             "nu_num_rms": fit["rms"],
+            **({} if good else {"nu_num_flag": "not diffusive"}),
             "velocity_retention": float(u_end[0] / samples[0][2][0]),
             "profile_angular_momentum_drift": drift,
             "warnings": warnings,

@@ -21,6 +21,9 @@ MAX_MOMENTUM_DRIFT = 0.005
 class ParabolicParams(ChannelParams):
     c1: float = Field(-2.84e-3, description="C1 of u0 = C1 y^2 + C2 y")
     c2: float = Field(1.07e-1, description="C2 of u0 = C1 y^2 + C2 y")
+    # Diffusion fits the channel's profiles to 0.01-0.035 U; noisy ones (flow-following axes
+    # at f >= 0.4) to 0.04-0.1 U.
+    fit_max_rms: float = Field(0.05, gt=0, description="largest nu_num fit rms (U) read as nu")
 
 
 class ParabolicChannel(ChannelScene):
@@ -53,13 +56,19 @@ class ParabolicChannel(ChannelScene):
         # flow changes it, and the fit then reads the drag as viscosity.
         drift = float(np.nanmean(u_end) / np.nanmean(samples[0][2]) - 1.0)
         warnings = []
+        good = fit["rms"] <= self.params.fit_max_rms * self.reference_speed()
+        if not good:
+            warnings.append(f"nu_num: not given: the diffusion fit's rms residual {fit['rms']:.3g} U "
+                            f"exceeds scene.fit_max_rms = {self.params.fit_max_rms:g} U: the "
+                            f"profile is not diffusive")
         if abs(drift) > MAX_MOMENTUM_DRIFT:
             warnings.append(f"nu_num: the mean velocity changed by {100 * drift:.2g} % over the "
                             f"run, which diffusion between slip walls cannot do: nu_num also "
                             f"absorbs a wall drag")
         return {
-            "nu_num": fit["nu_num"],
+            "nu_num": fit["nu_num"] if good else None,
             "nu_num_rms": fit["rms"],
+            **({} if good else {"nu_num_flag": "not diffusive"}),
             "velocity_retention": float(np.nanmax(u_end) / np.nanmax(samples[0][2])),
             "profile_momentum_drift": drift,
             "warnings": warnings,

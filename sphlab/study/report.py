@@ -155,14 +155,15 @@ def _viscosity_section(df, swept, study: Study) -> list[str]:
 def _inviscid_section(df, swept) -> list[str]:
     if "nu_num" not in df.columns or numeric(df, "nu_num").isna().all():
         return []
-    d = df[numeric(df, "nu_num").notna() | df["status"].ne("ok")]
+    flagged = df["nu_num_flag"].notna() if "nu_num_flag" in df.columns else False
+    d = df[numeric(df, "nu_num").notna() | df["status"].ne("ok") | flagged]
     d = d[d.get("viscosity.name", pd.Series("none", index=d.index)) == "none"]
     if d.empty:
         return []
     cols = ["case"] + series_columns(d, swept)
     cols = list(dict.fromkeys(cols))
-    show = [c for c in cols + ["status", "nu_num", "velocity_retention", "nu_num_rms"]
-            if c in d.columns]
+    show = [c for c in cols + ["status", "nu_num", "nu_num_flag", "velocity_retention",
+                               "nu_num_rms"] if c in d.columns]
     return ["## Numerical viscosity of the inviscid cases", "",
             "nu_num: the viscosity whose 1-D diffusion of the initial profile best matches the "
             "measured profiles (0 is perfect).", "", to_markdown(d[show]), ""]
