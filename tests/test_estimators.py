@@ -55,6 +55,10 @@ def test_momentum_flux_halves_tell_a_viscosity_that_varies_across_the_layer():
     s = diffuse(lambda f: 0.15 * (1.0 + np.exp(-f / 2.0)), y, times)  # twice nu at the wall
     fit = momentum_flux_nu(y, times, [u for _, _, u in s])
     assert fit["nu_inner"] > 1.15 * fit["nu_outer"]
+    # plane by plane: the viscosity profile itself, where the layer carries a gradient
+    near = fit["y_planes"] < 6.0
+    exact = 0.15 * (1.0 + np.exp(-fit["y_planes"][near] / 2.0))
+    np.testing.assert_allclose(fit["nu_planes"][near], exact, rtol=0.05)
     uniform = momentum_flux_nu(y, times, [u for _, _, u in diffuse(lambda f: 0.15 + 0 * f, y, times)])
     assert uniform["nu"] == pytest.approx(0.15, rel=0.03)
     assert uniform["nu_inner"] == pytest.approx(uniform["nu_outer"], rel=0.03)

@@ -135,13 +135,16 @@ def momentum_flux_nu(y, times, profiles) -> dict:
     same ratio over the planes nearer and farther than the G^2-weighted median plane: a scheme
     whose numerical viscosity depends on the local shear shows them apart. Planes next to an
     empty (NaN) bin at any time are left out; an empty bin counts as u = 0 in the momentum
-    above a plane (bins empty for a moment lie far out, where u is 0 anyway). Returns ``dict(nu, nu_inner, nu_outer, n_planes)``
-    (NaN where no plane carries a gradient).
+    above a plane (bins empty for a moment lie far out, where u is 0 anyway). Returns
+    ``dict(nu, nu_inner, nu_outer, n_planes, y_planes, nu_planes)``: the last two are each
+    plane's position and its own ratio, the viscosity profile across the layer (NaN where no
+    plane carries a gradient).
     """
     y = np.asarray(y, float).ravel()
     times = np.asarray(times, float).ravel()
     u = np.atleast_2d(np.asarray(profiles, float))
-    nan = dict(nu=np.nan, nu_inner=np.nan, nu_outer=np.nan, n_planes=0)
+    nan = dict(nu=np.nan, nu_inner=np.nan, nu_outer=np.nan, n_planes=0, y_planes=np.zeros(0),
+               nu_planes=np.zeros(0))
     if times.size < 2 or y.size < 2:
         return nan
     dy = float(np.median(np.diff(y)))
@@ -154,6 +157,7 @@ def momentum_flux_nu(y, times, profiles) -> dict:
     dm = m[1:] - m[:-1]
     g = -0.5 * (grad[1:] + grad[:-1]) * dt  # -int du/dy dt over each interval
     keep = ok[1:] & ok[:-1]
+    planes = (0.5 * (y[1:] + y[:-1]))[keep]
     dm, g = dm[:, keep], g[:, keep]
     if g.size == 0 or not np.any(g):
         return nan
@@ -165,5 +169,7 @@ def momentum_flux_nu(y, times, profiles) -> dict:
         den = np.sum(g[:, sel] ** 2)
         return float(np.sum(dm[:, sel] * g[:, sel]) / den) if den > 0 else np.nan
 
+    with np.errstate(invalid="ignore", divide="ignore"):
+        per_plane = np.sum(dm * g, axis=0) / w
     return dict(nu=ratio(slice(None)), nu_inner=ratio(inner), nu_outer=ratio(~inner),
-                n_planes=int(keep.sum()))
+                n_planes=int(keep.sum()), y_planes=planes, nu_planes=per_plane)
