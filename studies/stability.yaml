@@ -53,7 +53,8 @@ cases:
 metrics: [nu_eff_ratio, nu_flux_ratio, nu_delta_ratio, corrector_mach, noise_final,
           density_error_final, psi6_final]
 figures:
-  nu_eff_vs_f: {x: kernel.f}
+  # nu_eff against f from the f sweeps only (the circular dt and N sweeps are in the maps)
+  nu_eff_vs_f: {x: kernel.f, cases: [f_dt, f_fraction]}
   stability_map:
     - {x: scheme.bound_fraction, y: scheme.dt}
     - {x: scheme.bound_fraction, y: scheme.iterations}

@@ -257,3 +257,35 @@ def test_stability_map_ticks_only_the_cases_it_draws(tmp_path, monkeypatch):
     assert figures.stability_map(df, ["orientation.name", "seed"], opts, tmp_path)
     assert seen["y"] == ["mean_flow", "scene"]
     assert seen["points"] == 4  # one marker per (seed, orientation) cell of the annulus
+
+
+def test_chart_cases_option_draws_only_those_cases(tmp_path, monkeypatch):
+    """figures.nu_eff_vs_f.cases: the chart's series come from the named cases only (a stability
+    study's dt and N sweeps would otherwise add one legend entry per combination)."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from sphlab.study import figures
+    from sphlab.study.spec import NuEffFigure
+
+    df = pd.DataFrame({
+        "case": ["f_dt"] * 4 + ["dt_N"] * 4,
+        "kernel.f": [0.2, 0.4, 0.2, 0.4, None, None, None, None],
+        "scheme.dt": [0.1, 0.1, 0.5, 0.5, 0.1, 0.5, 0.1, 0.5],
+        "scheme.iterations": [4, 4, 4, 4, 1, 1, 8, 8],
+        "status": ["ok"] * 8,
+        "nu_eff_ratio": [1.1, 1.0, 1.2, 1.1, 1.3, 1.3, 1.2, 1.2],
+    })
+    seen = {}
+
+    def keep(fig, path):
+        seen["labels"] = fig.axes[0].get_legend_handles_labels()[1]
+        plt.close(fig)
+
+    monkeypatch.setattr(figures, "_save", keep)
+    swept = ["kernel.f", "scheme.dt", "scheme.iterations"]
+    figures.nu_eff_vs_f(df, swept, NuEffFigure(cases=["f_dt"]), tmp_path)
+    series = [lab for lab in seen["labels"] if not lab.startswith("exact")]
+    assert len(series) == 2 and all("dt" in lab for lab in series), seen["labels"]
+    figures.nu_eff_vs_f(df, swept, NuEffFigure(), tmp_path)
+    assert len([lab for lab in seen["labels"] if not lab.startswith("exact")]) == 6

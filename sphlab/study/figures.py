@@ -83,7 +83,13 @@ def _lines_by_group(ax, df, x, y, groups, **kw):
                     **_style(k), **kw)
 
 
+def _chosen(df: pd.DataFrame, opts) -> pd.DataFrame:
+    """The runs of the cases a chart is drawn from (opts.cases; None: every case)."""
+    return df if opts.cases is None else df[df["case"].isin(opts.cases)]
+
+
 def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
+    df = _chosen(df, opts)
     if opts.metric not in df.columns:
         return []
     ok = df[(df["status"] == "ok") & numeric(df, opts.metric).notna()]
@@ -124,6 +130,7 @@ def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
 
 
 def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
+    df = _chosen(df, opts)
     if opts.metric not in df.columns or opts.cost not in df.columns:
         return []
     ok = df[df["status"] == "ok"].copy()
@@ -208,7 +215,8 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
                 set_ticks(range(len(cats)), cats, fontsize=7)
         ax.set_xlabel(readable(opts.x), fontsize=8)
         ax.set_ylabel(readable(opts.y), fontsize=8)
-        ax.set_title(label(sub.iloc[0], cols) if groups else "status", fontsize=8)
+        title = label(sub.iloc[0], cols) if groups else ", ".join(sorted(sub["case"].unique()))
+        ax.set_title(title, fontsize=8)
         ax.margins(0.15)
     seen = {}
     for ax in axes.ravel()[:len(panels)]:

@@ -102,6 +102,12 @@ READABLE = {
     "loop_time_s": "time loop (s, compilation excluded)",
     "wall_time_s": "whole run (s, compilation included)",
     "orientation.name": "orientation strategy",
+    "kernel.name": "kernel",
+    "scheme.name": "scheme",
+    "viscosity.name": "viscosity operator",
+    "wall_model.name": "wall model",
+    "wall_model.no_slip": "no-slip velocity of the wall particles",
+    "wall_model.wall_density": "density of the wall particles",
 }
 
 

@@ -121,14 +121,20 @@ class Case(Sweep):
         return _check_name(v)
 
 
-class NuEffFigure(_Strict):
+class _CaseFilter(_Strict):
+    # Only these study cases (null: all); a study that sweeps unrelated axes in its cases draws
+    # each chart from the cases it is about, not one legend entry per combination.
+    cases: list[str] | None = None
+
+
+class NuEffFigure(_CaseFilter):
     # The swept parameter on the x axis; runs without it (a circular kernel has no f) sit at 0.
     x: str = "kernel.f"
     missing_x: float = 0.0
     metric: str = "nu_eff_ratio"
 
 
-class SpeedAccuracyFigure(_Strict):
+class SpeedAccuracyFigure(_CaseFilter):
     # Cost: any column of results.csv (loop_time_s: the time loop without compilation, the
     # cost of a method; wall_time_s includes compiling on a cold cache); error: |metric - target|.
     cost: str = "loop_time_s"
@@ -211,6 +217,11 @@ class Study(Sweep):
             raise ValueError(f"case names must be unique: {', '.join(repeated)}")
         if self.base is None and (not self.cases or any(c.base is None for c in self.cases)):
             raise ValueError("no base config: give 'base' for the study or for every case")
+        for fig in ("nu_eff_vs_f", "speed_accuracy"):
+            opts = getattr(self.figures, fig)
+            unknown = sorted(set(opts.cases or []) - set(names)) if opts is not None else []
+            if unknown:
+                raise ValueError(f"figures.{fig}.cases: no such case: {', '.join(unknown)}")
         return self
 
     def study_seeds(self) -> list[int] | None:
