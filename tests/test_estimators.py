@@ -149,6 +149,19 @@ def test_taylor_green_decay_rate_reads_nu_and_the_early_loss():
     assert lossy["nu_eff_ratio"] == pytest.approx(1.0, rel=1e-6)  # the rate is unchanged
 
 
+def test_taylor_green_early_loss_between_samples():
+    """Samples every 4.995 (a dt of 0.015 and 333 steps) never land on t = L/U = 50: the loss
+    is read between the samples around it, and is the same as with a sample on it."""
+    scene = TaylorGreen(TaylorGreenParams())
+    times = np.arange(0.0, 251.0, 4.995)
+    lossy = scene.measure(tg_samples(0.5, times=times, early=0.7), 0.5)
+    assert lossy["amplitude_loss_early"] == pytest.approx(0.3, rel=1e-6)
+    assert not any("amplitude_loss_early" in w for w in lossy["warnings"])
+    short = scene.measure(tg_samples(0.5, times=np.arange(0.0, 40.0, 4.995)), 0.5)
+    assert "amplitude_loss_early" not in short
+    assert any("no amplitude_loss_early" in w for w in short["warnings"])
+
+
 def test_taylor_green_amplitude_of_the_initial_field():
     from sphlab.registry import registry
     scene = TaylorGreen(TaylorGreenParams(length=20.0, jitter=0.0))

@@ -22,8 +22,10 @@ Metrics:
                                       (a lattice reorganising under the strain)
     amplitude_intercept               the fitted line at t = 0 over A(0): the same loss, read
                                       from the later decay
-    mode_rms                          rms of the last profile about A sin(k y), over A: how far
-                                      the flow has left the Taylor-Green mode
+    mode_rms                          rms of a profile about A sin(k y), over A: how far the
+                                      flow has left the Taylor-Green mode; the last profile
+                                      whose A is still above ``fit_min_amplitude`` A(0) (later
+                                      ones are the noise floor over a vanishing A)
 
 Schemes with a pressure state start from their own equilibrium at rest, not from the exact
 pressure above, so they see an acoustic start-up too (docs/results.md).
@@ -125,6 +127,21 @@ class TaylorGreen(Scene):
         ok = np.isfinite(profile)
         return float(np.sum(s[ok] * profile[ok]) / np.sum(s[ok] ** 2))
 
+    @staticmethod
+    def _amplitude_at(t, amp, when):
+        """A(when) from the samples around it, log-linear (exact for a decaying mode): a time
+        step that does not divide the sample interval (WCSPH's dt = 0.015) never lands on it."""
+        if t.size < 2 or not t[0] <= when <= t[-1] * (1.0 + 1e-9):
+            return None
+        j = min(int(np.searchsorted(t, when)), t.size - 1)
+        if np.isclose(t[j], when, rtol=1e-9, atol=1e-12):
+            return float(amp[j])
+        i = max(j - 1, 0)
+        if amp[i] <= 0 or amp[j] <= 0:
+            return float(np.interp(when, t[i:j + 1], amp[i:j + 1]))
+        w = (when - t[i]) / (t[j] - t[i])
+        return float(np.exp((1.0 - w) * np.log(amp[i]) + w * np.log(amp[j])))
+
     def measure(self, samples, nu):
         prm = self.params
         L, U = prm.length, prm.u0
@@ -133,15 +150,16 @@ class TaylorGreen(Scene):
         turn = L / U
         b_exact = 8.0 * np.pi ** 2 * nu / L ** 2
         out, warnings = {"nu": nu, "amplitude_final": amp[-1] / amp[0]}, []
-        y_last, u_last = samples[-1][1], samples[-1][2]
-        resid = u_last - amp[-1] * np.sin(self.k * y_last)
-        out["mode_rms"] = float(np.sqrt(np.nanmean(resid ** 2)) / abs(amp[-1])) if amp[-1] else None
-        at_turn = np.flatnonzero(np.isclose(t, turn, rtol=1e-6, atol=1e-9))
-        if at_turn.size:
-            out["amplitude_loss_early"] = float(1.0 - amp[at_turn[0]] / (amp[0] * np.exp(-b_exact * turn)))
+        above = np.flatnonzero(np.abs(amp) >= prm.fit_min_amplitude * abs(amp[0]))
+        last = int(above[-1]) if above.size else t.size - 1
+        resid = samples[last][2] - amp[last] * np.sin(self.k * samples[last][1])
+        out["mode_rms"] = float(np.sqrt(np.nanmean(resid ** 2)) / abs(amp[last])) if amp[last] else None
+        a_turn = self._amplitude_at(t, amp, turn)
+        if a_turn is not None:
+            out["amplitude_loss_early"] = float(1.0 - a_turn / (amp[0] * np.exp(-b_exact * turn)))
         else:
-            warnings.append(f"no amplitude_loss_early: no sample at one eddy turnover t = L/U = "
-                            f"{turn:g} (run.t_end, run.sample_every)")
+            warnings.append(f"no amplitude_loss_early: the samples do not reach one eddy "
+                            f"turnover t = L/U = {turn:g} (run.t_end)")
         start = (turn if prm.fit_from is None else prm.fit_from) * (1.0 - 1e-9)
         # from the start on, up to the first sample whose amplitude is below the noise floor
         low = np.flatnonzero(amp < prm.fit_min_amplitude * amp[0])
