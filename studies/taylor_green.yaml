@@ -4,7 +4,7 @@
 #
 #   sphlab study studies/taylor_green.yaml --out results/taylor_green
 #
-# 10 runs; docs/taylor_green/ and docs/results.md ("Taylor-Green").
+# 8 runs; docs/taylor_green/ and docs/results.md ("Taylor-Green").
 name: taylor_green
 description: >
   nu_eff / nu from the decay rate of the Taylor-Green vortex's amplitude after one eddy

@@ -4,7 +4,7 @@
 #
 #   sphlab study studies/viscosity_sweep.yaml --out results/viscosity_sweep
 #
-# 32 runs; docs/viscosity_sweep/ and docs/results.md ("additive or multiplicative").
+# 28 runs; docs/viscosity_sweep/ and docs/results.md ("additive or multiplicative").
 name: viscosity_sweep
 description: >
   nu_eff / nu and nu_excess = nu_eff - nu against nu, in the Rayleigh flow (t = 250) and the

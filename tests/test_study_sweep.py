@@ -144,7 +144,8 @@ def test_one_problem_shared_by_many_runs_is_reported_once(tmp_path):
     ("name: x\nbase: configs/rayleigh.yaml\nfigures: {nu_eff_vs_f: {y: 1}}\n",
      ":3: figures.nu_eff_vs_f.y: unknown key"),
     ("name: x\ncases:\n  - name: a\n    base: configs/rayleigh.yaml\n"
-     "figures: {speed_accuracy: {cases: [a, b]}}\n", "figures.speed_accuracy.cases: no such case: b"),
+     "figures: {speed_accuracy: {cases: [a, b]}}\n",
+     "figures.speed_accuracy.cases: no such case: b"),
     ("name: x\nbase: configs/rayleigh.yaml\ncases:\n  - name: a\n    sett: {}\n",
      ":5: cases.0.sett: unknown key"),
 ])

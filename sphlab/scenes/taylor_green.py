@@ -153,7 +153,8 @@ class TaylorGreen(Scene):
         above = np.flatnonzero(np.abs(amp) >= prm.fit_min_amplitude * abs(amp[0]))
         last = int(above[-1]) if above.size else t.size - 1
         resid = samples[last][2] - amp[last] * np.sin(self.k * samples[last][1])
-        out["mode_rms"] = float(np.sqrt(np.nanmean(resid ** 2)) / abs(amp[last])) if amp[last] else None
+        spread = float(np.sqrt(np.nanmean(resid ** 2)))
+        out["mode_rms"] = spread / abs(amp[last]) if amp[last] else None
         a_turn = self._amplitude_at(t, amp, turn)
         if a_turn is not None:
             out["amplitude_loss_early"] = float(1.0 - a_turn / (amp[0] * np.exp(-b_exact * turn)))

@@ -215,8 +215,8 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
                 set_ticks(range(len(cats)), cats, fontsize=7)
         ax.set_xlabel(readable(opts.x), fontsize=8)
         ax.set_ylabel(readable(opts.y), fontsize=8)
-        title = label(sub.iloc[0], cols) if groups else ", ".join(sorted(sub["case"].unique()))
-        ax.set_title(title, fontsize=8)
+        cases = ", ".join(sorted(sub["case"].astype(str).unique()))
+        ax.set_title(label(sub.iloc[0], cols) if groups else cases, fontsize=8)
         ax.margins(0.15)
     seen = {}
     for ax in axes.ravel()[:len(panels)]:
