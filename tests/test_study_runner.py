@@ -289,3 +289,21 @@ def test_chart_cases_option_draws_only_those_cases(tmp_path, monkeypatch):
     assert len(series) == 2 and all("dt" in lab for lab in series), seen["labels"]
     figures.nu_eff_vs_f(df, swept, NuEffFigure(), tmp_path)
     assert len([lab for lab in seen["labels"] if not lab.startswith("exact")]) == 6
+
+
+def test_a_label_says_a_repeated_value_once():
+    from sphlab.study.frame import label
+    row = {"case": "m4", "kernel.name": "m4", "scheme.dt": 0.25}
+    assert label(row, ["case", "kernel.name", "scheme.dt"]) == "m4, dt 0.25"
+
+
+def test_no_series_is_left_without_a_name():
+    """WCSPH has no corrector iterations: labelled by iterations alone its series would have
+    an empty name; the case then comes back into every label."""
+    import pandas as pd
+
+    from sphlab.study.frame import distinct_columns, label
+    rows = pd.DataFrame({"case": ["m4", "m4", "wcsph"], "scheme.iterations": [1, 4, None]})
+    cols = distinct_columns(rows, ["case", "scheme.iterations"])
+    names = [label(r, cols) for _, r in rows.iterrows()]
+    assert all(names) and len(set(names)) == 3, names

@@ -88,6 +88,21 @@ def _chosen(df: pd.DataFrame, opts) -> pd.DataFrame:
     return df if opts.cases is None else df[df["case"].isin(opts.cases)]
 
 
+def _zipped_with(df: pd.DataFrame, x: pd.Series, groups: list[str]) -> list[str]:
+    """The group columns that move with x one-to-one in every case (dt zipped with dx): they
+    are the x axis again, not series of their own."""
+    d = df.assign(_x=x.astype(str))
+    out = []
+    for g in groups:
+        d["_g"] = d[g].astype(str)
+        # the cases that sweep x decide; one that does not (WCSPH at one dx) has no say
+        subs = [sub for _, sub in d.groupby("case")[["_x", "_g"]] if sub["_x"].nunique() > 1]
+        if subs and all(sub.drop_duplicates().shape[0] == sub["_x"].nunique()
+                        == sub["_g"].nunique() for sub in subs):
+            out.append(g)
+    return out
+
+
 def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     df = _chosen(df, opts)
     if opts.metric not in df.columns:
@@ -97,6 +112,7 @@ def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
         return []
     x = numeric(ok, opts.x, opts.missing_x)
     groups = series_columns(ok, swept, exclude=("seed", opts.x))
+    groups = [g for g in groups if g not in _zipped_with(ok, x, groups)]
     fig, axes = _figure()
     ax = axes[0][0]
     _lines_by_group(ax, ok, x, numeric(ok, opts.metric), groups)
@@ -195,7 +211,8 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
     (x, xcats), (y, ycats) = _axis(d, opts.x, opts.missing), _axis(d, opts.y, opts.missing)
     d = d.assign(_x=x, _y=y)
     groups = series_columns(d, swept, exclude=("seed", opts.x, opts.y))
-    panels, cols = _series_labels(d, groups)
+    zipped = _zipped_with(d, d["_x"], groups) + _zipped_with(d, d["_y"], groups)
+    panels, cols = _series_labels(d, [g for g in groups if g not in zipped])
     panels = panels[:6]
     ncols = min(len(panels), 3)
     nrows = -(-len(panels) // ncols)

@@ -61,7 +61,9 @@ def _part(row, col: str) -> str:
 def label(row, cols: list[str]) -> str:
     """The series' name: its values of ``cols`` (a run without a key, M4's f, leaves it out)."""
     parts = [_part(row, c) for c in cols]
-    return ", ".join(p for p in parts if p) if cols else str(row.get("case", ""))
+    # a case named after its kernel says it once ("m4", not "m4, m4")
+    parts = [p for k, p in enumerate(parts) if p and p not in parts[:k]]
+    return ", ".join(parts) if cols else str(row.get("case", ""))
 
 
 def distinct_columns(rows: pd.DataFrame, cols: list[str]) -> list[str]:
@@ -79,6 +81,10 @@ def distinct_columns(rows: pd.DataFrame, cols: list[str]) -> list[str]:
         trial = [k for k in keep if k != c]
         if trial and n_distinct(trial) == target:
             keep = trial
+    # a series whose kept values are all missing (WCSPH has no N) would have no name at all
+    if "case" in cols and "case" not in keep and \
+            any(not label(row, keep) for _, row in rows.iterrows()):
+        keep = ["case"] + keep
     return keep
 
 
