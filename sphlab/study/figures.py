@@ -21,7 +21,8 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
+import matplotlib.ticker as mticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
@@ -145,6 +146,14 @@ def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
     return np.array(front, dtype=int)
 
 
+def _plain_log_ticks(axis) -> None:
+    """Ticks at 1, 2, 5 per decade, written as plain numbers: matplotlib's default labels
+    every minor tick in 10^x notation on a range of one or two decades, and they overlap."""
+    axis.set_major_locator(mticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+    axis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(mticker.NullFormatter())
+
+
 def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     df = _chosen(df, opts)
     if opts.metric not in df.columns or opts.cost not in df.columns:
@@ -168,6 +177,8 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        _plain_log_ticks(axis)
     ax.set_xlabel(readable(opts.cost))
     ax.set_ylabel(f"error |{opts.metric} - {opts.target:g}|")
     _legend(ax)
