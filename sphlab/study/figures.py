@@ -21,7 +21,7 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+import matplotlib.pyplot as plt  # noqa: E402
 import matplotlib.ticker as mticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -113,7 +113,8 @@ def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
         return []
     x = numeric(ok, opts.x, opts.missing_x)
     groups = series_columns(ok, swept, exclude=("seed", opts.x))
-    groups = [g for g in groups if g not in _zipped_with(ok, x, groups)]
+    zipped = _zipped_with(ok, x, groups)
+    groups = [g for g in groups if g not in zipped]
     fig, axes = _figure()
     ax = axes[0][0]
     _lines_by_group(ax, ok, x, numeric(ok, opts.metric), groups)
@@ -223,7 +224,8 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
     d = d.assign(_x=x, _y=y)
     groups = series_columns(d, swept, exclude=("seed", opts.x, opts.y))
     zipped = _zipped_with(d, d["_x"], groups) + _zipped_with(d, d["_y"], groups)
-    panels, cols = _series_labels(d, [g for g in groups if g not in zipped])
+    groups = [g for g in groups if g not in zipped]
+    panels, cols = _series_labels(d, groups)
     panels = panels[:6]
     ncols = min(len(panels), 3)
     nrows = -(-len(panels) // ncols)
