@@ -44,6 +44,6 @@ cases:
 
 metrics: [nu_eff_ratio, nu_delta_ratio, nu_num, velocity_retention, n_particles]
 figures:
-  nu_eff_vs_f: {x: scene.length, missing_x: 20}
+  nu_eff_vs_f: {x: scene.length, missing_x: 20, cases: [rayleigh_length, rayleigh_height]}
   speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
   stability_map: {x: scene.length, y: scene.height, missing: 0}

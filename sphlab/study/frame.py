@@ -94,6 +94,8 @@ READABLE = {
     "kernel.h": "smoothing length h (spacings)",
     "scene.dx": "particle spacing dx (h)",
     "scene.length": "periodic length (h)",
+    "scene.height": "channel height (h)",
+    "scene.r_out": "outer radius of the annulus (h)",
     "scheme.dt": "time step dt (h / U)",
     "scheme.iterations": "corrector iterations N",
     "scheme.bound_fraction": "C / linear stability bound",
