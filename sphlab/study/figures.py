@@ -213,6 +213,16 @@ def _map_cases(d: pd.DataFrame, x: str, y: str) -> pd.DataFrame:
     return both if not both.empty else d[(n[x] > 1) | (n[y] > 1)]
 
 
+def _panel_title(sub: pd.DataFrame, cols: list[str]) -> str:
+    """A map panel's name: its series label, led by the cases it draws where the label does
+    not already name them (a dt alone does not say which scheme's sweep it is)."""
+    cases = sorted(sub["case"].astype(str).unique())
+    lab = label(sub.iloc[0], cols) if cols else ""
+    if not lab or not all(c in lab for c in cases):
+        lab = ", ".join(cases + ([lab] if lab else []))
+    return lab
+
+
 def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stability_map.png") -> list:
     if opts.x not in df.columns or opts.y not in df.columns:
         return []
@@ -245,8 +255,7 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
                 set_ticks(range(len(cats)), cats, fontsize=7)
         ax.set_xlabel(readable(opts.x), fontsize=8)
         ax.set_ylabel(readable(opts.y), fontsize=8)
-        cases = ", ".join(sorted(sub["case"].astype(str).unique()))
-        ax.set_title(label(sub.iloc[0], cols) if groups else cases, fontsize=8)
+        ax.set_title(_panel_title(sub, cols if groups else []), fontsize=8)
         ax.margins(0.15)
     seen = {}
     for ax in axes.ravel()[:len(panels)]:
