@@ -207,3 +207,14 @@ def fit_nu(solver, coord, u0, times, profiles, *solver_args,
         return dict(nu_num=0.0, rms=float(np.sqrt(c0 / n)), n_points=n, at_bound=False)
     return dict(nu_num=float(10.0 ** best_g), rms=float(np.sqrt(best_c / n)), n_points=n,
                 at_bound=bool(best_g >= hi - 1e-3))
+
+
+def judged(fit: dict, max_rms: float, speed: float) -> tuple[dict, list[str]]:
+    """A :func:`fit_nu` result as a scene's metrics: nu_num and its rms, or, where the rms
+    exceeds ``max_rms`` times the scene's reference ``speed``, no nu_num and the flag and
+    warning that say the profile is not diffusive."""
+    if fit["rms"] <= max_rms * speed:
+        return {"nu_num": fit["nu_num"], "nu_num_rms": fit["rms"]}, []
+    return ({"nu_num": None, "nu_num_rms": fit["rms"], "nu_num_flag": "not diffusive"},
+            [f"nu_num: not given: the diffusion fit's rms residual {fit['rms']:.3g} U exceeds "
+             f"scene.fit_max_rms = {max_rms:g} U: the profile is not diffusive"])

@@ -159,20 +159,13 @@ class Annulus(Scene):
         ok = np.isfinite(u_end) & np.isfinite(samples[0][2])
         l0, l1 = (np.sum((s[2] * r * r)[ok]) for s in (samples[0], samples[-1]))
         drift = float((l1 - l0) / l0) if l0 else 0.0
-        warnings = []
-        good = fit["rms"] <= prm.fit_max_rms * self.reference_speed()
-        if not good:
-            warnings.append(f"nu_num: not given: the diffusion fit's rms residual {fit['rms']:.3g} U "
-                            f"exceeds scene.fit_max_rms = {prm.fit_max_rms:g} U: the profile is "
-                            f"not diffusive")
+        nu_metrics, warnings = diffusion.judged(fit, prm.fit_max_rms, self.reference_speed())
         if abs(drift) > MAX_TORQUE_DRIFT:
             warnings.append(f"nu_num: the profile's angular momentum changed by {100 * drift:.2g} % "
                             f"over the run, which 1-D diffusion cannot do: nu_num also absorbs a "
                             f"torque on the fluid (non-central pair forces)")
         return {
-            "nu_num": fit["nu_num"] if good else None,
-            "nu_num_rms": fit["rms"],
-            **({} if good else {"nu_num_flag": "not diffusive"}),
+            **nu_metrics,
             "velocity_retention": float(u_end[0] / samples[0][2][0]),
             "profile_angular_momentum_drift": drift,
             "warnings": warnings,

@@ -55,20 +55,13 @@ class ParabolicChannel(ChannelScene):
         # 1-D diffusion between slip walls conserves the mean velocity; a wall that drags the
         # flow changes it, and the fit then reads the drag as viscosity.
         drift = float(np.nanmean(u_end) / np.nanmean(samples[0][2]) - 1.0)
-        warnings = []
-        good = fit["rms"] <= self.params.fit_max_rms * self.reference_speed()
-        if not good:
-            warnings.append(f"nu_num: not given: the diffusion fit's rms residual {fit['rms']:.3g} U "
-                            f"exceeds scene.fit_max_rms = {self.params.fit_max_rms:g} U: the "
-                            f"profile is not diffusive")
+        nu_metrics, warnings = diffusion.judged(fit, self.params.fit_max_rms, self.reference_speed())
         if abs(drift) > MAX_MOMENTUM_DRIFT:
             warnings.append(f"nu_num: the mean velocity changed by {100 * drift:.2g} % over the "
                             f"run, which diffusion between slip walls cannot do: nu_num also "
                             f"absorbs a wall drag")
         return {
-            "nu_num": fit["nu_num"] if good else None,
-            "nu_num_rms": fit["rms"],
-            **({} if good else {"nu_num_flag": "not diffusive"}),
+            **nu_metrics,
             "velocity_retention": float(np.nanmax(u_end) / np.nanmax(samples[0][2])),
             "profile_momentum_drift": drift,
             "warnings": warnings,

@@ -236,6 +236,7 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
     zipped = _zipped_with(d, d["_x"], groups) + _zipped_with(d, d["_y"], groups)
     groups = [g for g in groups if g not in zipped]
     panels, cols = _series_labels(d, groups)
+    shown = f"; the first 6 of {len(panels)} panels" if len(panels) > 6 else ""
     panels = panels[:6]
     ncols = min(len(panels), 3)
     nrows = -(-len(panels) // ncols)
@@ -265,7 +266,7 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
     fig.legend([seen[k] for k in order], order, loc="outside right upper", fontsize=8)
     _save(fig, out / name)
     return [(name, f"status over {opts.x} and {opts.y} (the worst over seeds and other runs in a "
-                   "cell)")]
+                   f"cell){shown}")]
 
 
 # ---------------------------------------------------------------------------------------------
