@@ -167,7 +167,7 @@ def sphlab_density(x, y, m, h: float, reps: int, engine=None, cref=None):
     nl = NeighborList(kernel.support * h).allocate(x, y, origin, period)
 
     def density():
-        density_pass(w0, True, x, y, m, sdet, *g, nl.table, nl.counts, period, n, rho)
+        density_pass(w0, (True, sdet, *g), nl.rows, x, y, period, m, n, rho)
 
     def search_density():
         nl.update(x, y, origin, period, force=True)
@@ -247,10 +247,8 @@ def rayleigh_state(n_target: int | None = None, extra: list[str] = ()):
 
     cfg = load_config(RAYLEIGH, _scaled_overrides(n_target, list(extra)))
     plugins = assemble(cfg)
-    scheme, scene = plugins["scheme"], plugins["scene"]
-    p, nf, domain = scene.build(plugins["kernel"], np.random.default_rng(cfg.seed))
-    st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
-               plugins["orientation"], scene, skin=getattr(scheme.params, "skin", 0.3))
+    scheme = plugins["scheme"]
+    st = State.from_plugins(plugins, rng=np.random.default_rng(cfg.seed))
     scheme.prepare(st)
     return scheme, st
 

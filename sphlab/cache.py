@@ -6,13 +6,16 @@ inlines code from another module (the orientations inline the M4 shape, every pa
 edited. So sphlab stamps its caches with a hash of all of its own source files: when the hash
 changes (an edit, a new version, another numba), :func:`ensure_fresh` deletes the cached
 functions of sphlab's modules before any of them is loaded, and they compile afresh. The
-specialised loops (:mod:`sphlab.specialize`) need no stamp: their file names are already hashes
-of everything they inline.
+specialised loops (:mod:`sphlab.specialize`, in :func:`specialized_dir`) need no stamp: their
+file names are hashes of the source of every package whose code they inline
+(:func:`package_source_key`), the same hash this module stamps sphlab's caches with.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib.util
 import os
 import tempfile
 from pathlib import Path
@@ -33,6 +36,33 @@ def stamp_path() -> Path:
     return root() / f"source-{where}.key"
 
 
+def specialized_dir() -> Path:
+    """Where :mod:`sphlab.specialize` writes the specialised copies of loop templates."""
+    return root() / "specialized"
+
+
+def tree_key(where: Path) -> str:
+    """A hash of every ``*.py`` file under a directory (or of one file), names included."""
+    files = sorted(where.rglob("*.py")) if where.is_dir() else [where]
+    base = where if where.is_dir() else where.parent
+    h = hashlib.sha256()
+    for path in files:
+        h.update(str(path.relative_to(base)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=None)
+def package_source_key(package: str) -> str:
+    """:func:`tree_key` of an importable top-level package (or single module), once per
+    process: the key under which code compiled from it may be reused."""
+    spec = importlib.util.find_spec(package)
+    if spec is None or spec.origin is None:
+        return ""
+    origin = Path(spec.origin).resolve()
+    return tree_key(origin.parent if origin.name == "__init__.py" else origin)
+
+
 def source_key() -> str:
     """A hash of every sphlab source file and of the numba version that compiles them."""
     from importlib.metadata import PackageNotFoundError, version
@@ -42,9 +72,7 @@ def source_key() -> str:
         h.update(version("numba").encode())
     except PackageNotFoundError:  # pragma: no cover - numba is a dependency
         pass
-    for path in sorted(PACKAGE.rglob("*.py")):
-        h.update(str(path.relative_to(PACKAGE)).encode())
-        h.update(path.read_bytes())
+    h.update(tree_key(PACKAGE).encode())
     return h.hexdigest()[:16]
 
 
@@ -67,9 +95,7 @@ def module_cache_files() -> list[Path]:
 
 def specialized_files() -> list[Path]:
     """The specialised loops' sources and their compiled functions."""
-    from .specialize import cache_dir
-
-    d = cache_dir()
+    d = specialized_dir()
     files = [p for p in d.rglob("*") if p.is_file()] if d.is_dir() else []
     for base in _numba_dirs(d):  # with NUMBA_CACHE_DIR, their compiled code sits there
         if base != d and base.is_dir():
@@ -129,6 +155,6 @@ def describe() -> list[str]:
                         ("specialised loops", specialized_files())):
         size = sum(p.stat().st_size for p in files if p.exists())
         where = ", ".join(str(d) for d in _numba_dirs(PACKAGE)) if name == "sphlab modules" \
-            else str(root() / "specialized")
+            else str(specialized_dir())
         lines.append(f"{name}: {len(files)} files, {size / 1e6:.1f} MB ({where})")
     return lines

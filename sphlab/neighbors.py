@@ -276,6 +276,18 @@ class NeighborList:
     def cutoff(self) -> float:
         return self.radius + self.skin
 
+    @property
+    def rebuild_shift(self) -> float:
+        """The list stays valid while no particle has moved more than this from where it was
+        built (half the skin: two particles closing in from both sides); the one rule, which
+        :meth:`update` and the compiled corrector (``corrector_iterations``) both apply."""
+        return 0.5 * self.skin
+
+    @property
+    def rows(self) -> tuple:
+        """(table, counts, first), as the compiled passes take them."""
+        return (self.table, self.counts, self.first)
+
     def allocate(self, x, y, origin, period, tensor=None, qmax=0.0) -> "NeighborList":
         """Size the table from the particles as they are now (the slack absorbs later growth)."""
         self.table = np.zeros((x.size, max(self.table.shape[1], 1)), np.int32)
@@ -293,7 +305,7 @@ class NeighborList:
             return True
         if self.skin <= 0.0:
             return True
-        return _max_shift(x, y, self.ref_x, self.ref_y, period) > 0.5 * self.skin
+        return _max_shift(x, y, self.ref_x, self.ref_y, period) > self.rebuild_shift
 
     def update(self, x, y, origin, period, tensor=None, qmax=0.0, force=False) -> bool:
         """Rebuild if needed; returns True when it rebuilt. Overflow grows the table and refills."""

@@ -38,6 +38,18 @@ class Plugin:
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.params!r})"
 
+    def compiled_params(self, plugins: dict) -> tuple[float, ...]:
+        """The numbers this plugin's compiled functions read, as a tuple of floats.
+
+        A compiled function of a plugin (a wall model's ``project``, a viscosity operator's
+        ``pair``) receives it as its last argument, ``prm``, and reads ``prm[0]``, ``prm[1]``, ...
+        in the order given here. The values are run-time arguments, not part of the compiled
+        code: one compiled loop (and one entry in numba's disk cache) serves every value.
+        ``plugins`` (family -> instance) gives the run's other plugins, for values that depend
+        on them (e.g. lengths in units of the kernel's h). The default: no numbers.
+        """
+        return ()
+
     def check(self, plugins: dict) -> list[str]:
         """Problems of this plugin alongside the run's others (``plugins``: family -> instance).
 

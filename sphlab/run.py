@@ -76,7 +76,7 @@ def _sample(st, scheme, U) -> tuple[tuple, dict]:
     scheme.density(st, p.x, p.y)  # at x(t), not at the last tentative positions
     centers, u = st.scene.profile(st)
     vx, vy, m = p.vx[:nf], p.vy[:nf], p.m[:nf]
-    rho0 = getattr(scheme, "rho0", 1.0)
+    rho0 = scheme.rho0
     row = {
         "t": st.t, "step": st.step,
         "mean_u": float(np.mean(vx)),
@@ -125,12 +125,8 @@ def simulate(cfg, progress=None) -> RunResult:
     st, clock = None, _Clock()
     monitor = StabilityMonitor(cfg.run.monitor, scene.reference_speed())
     try:
-        p, nf, domain = scene.build(plugins["kernel"], np.random.default_rng(cfg.seed))
-        res.metrics.update(n_particles=int(nf), n_wall_particles=int(len(p) - nf))
-        # a scheme without a skin parameter gets the State's default
-        skin = {"skin": scheme.params.skin} if hasattr(scheme.params, "skin") else {}
-        st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
-                   plugins["orientation"], scene, **skin)
+        st = State.from_plugins(plugins, rng=np.random.default_rng(cfg.seed))
+        res.metrics.update(n_particles=int(st.nf), n_wall_particles=int(len(st.p) - st.nf))
         _advance(cfg, scheme, st, plan, res, clock, monitor, progress)
     except Unstable as exc:
         res.metrics.update(status="unstable", status_reason=str(exc))

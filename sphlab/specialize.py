@@ -1,48 +1,42 @@
-"""Bind the plugins' compiled functions into the engine's loops, with an on-disk cache.
+"""Bind the plugins' compiled functions into a template of loops, with an on-disk cache.
 
 numba inlines a jitted function that a jitted loop reaches as a *global*, and caches the loop
 on disk; a loop that takes the function as an *argument* is specialised too, but its cache
-never hits in a new process (the argument's type is the dispatcher object). So the engine's
-loops live in a template module (sphlab/schemes/passes.py) whose plugin functions are globals
-bound in one marked block, and this module writes, per combination of plugins, a copy of the
-template with that block rebinding them, imports it, and lets numba cache it like any module.
-The copies live under $SPHLAB_CACHE_DIR (default ~/.cache/sphlab), named by a hash of the
-template, the bound functions' modules' source and numba's version, so editing either makes
-a new copy rather than a stale hit.
+never hits in a new process (the argument's type is the dispatcher object). So loops live in a
+template file (sphlab's own: sphlab/schemes/passes.py) whose plugin functions are globals bound
+in one marked block, and this module writes, per combination of plugins, a copy of the template
+with that block binding them, imports it, and lets numba cache it like any module. A plugin's
+numbers are not part of the binding: they reach its functions as a tuple of floats at call
+time (:meth:`sphlab.registry.Plugin.compiled_params`), so one copy serves every value.
+
+The copies live in :func:`sphlab.cache.specialized_dir`, named by a hash of the template, the
+bindings, numba's version and the source of every package a bound function comes from
+(:func:`sphlab.cache.package_source_key`, sphlab's included), so that editing any code a loop
+inlines makes a new copy rather than a stale hit. Another package can ship a template of its
+own (a scheme with loops of its own) and bind the same plugin functions: :func:`passes_for`.
 """
 
 from __future__ import annotations
 
 import hashlib
 import importlib.util
-import inspect
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numba
 
+from .cache import package_source_key, specialized_dir
 from .errors import PluginError
-from .schemes import passes as _template
+from .output import atomic_write
 
 BEGIN = "# --- plugin bindings"
 END = "# --- end of plugin bindings"
+TEMPLATE = Path(__file__).resolve().parent / "schemes" / "passes.py"
 _LOADED: dict[str, object] = {}
-# The sphlab modules whose compiled functions the template's loops inline (directly or through
-# one another); a new import of the template from a sphlab module belongs here too.
-_HELPERS = ("sphlab.kernels.symmetrization", "sphlab.kernels.tensor", "sphlab.particles",
-            "sphlab.space")
 
 
-def cache_dir() -> Path:
-    from .cache import root
-
-    return root() / "specialized"
-
-
-def _binding(alias: str, fn) -> tuple[str, str]:
-    """'from module import name as alias', checked to be importable, and the module's source."""
+def binding(alias: str, fn) -> tuple[str, str]:
+    """'from module import name as alias', checked to be importable, and the module's package."""
     py = getattr(fn, "py_func", None)
     if py is None:
         raise PluginError(f"the plugin function bound as {alias!r} ({fn!r}) is not numba-compiled")
@@ -50,37 +44,34 @@ def _binding(alias: str, fn) -> tuple[str, str]:
     if getattr(sys.modules.get(module), name, None) is not fn:
         raise PluginError(
             f"{module}.{name} (bound as {alias!r}) must be a module-level @numba.njit function")
-    return f"from {module} import {name} as {alias}", inspect.getsource(sys.modules[module])
+    return f"from {module} import {name} as {alias}", module.partition(".")[0]
 
 
-def passes_for(**functions):
-    """The engine's loops with ``functions`` (alias -> numba dispatcher) bound as globals."""
-    lines, sources = [], []
+def passes_for(template: str | Path = TEMPLATE, **functions):
+    """The loops of ``template`` (a file with the binding block) with ``functions`` (alias ->
+    numba dispatcher) bound as its globals; one module per distinct binding, cached on disk."""
+    template = Path(template)
+    text = template.read_text()
+    if BEGIN not in text or END not in text:
+        raise PluginError(f"{template} has no '{BEGIN}' ... '{END}' block to bind functions in")
+    lines, packages = [], {"sphlab"}  # the template's own helpers are sphlab's
     for alias in sorted(functions):
-        line, src = _binding(alias, functions[alias])
+        line, package = binding(alias, functions[alias])
         lines.append(line + "  # noqa: E402")
-        sources.append(src)
-    template = inspect.getsource(_template)
-    # numba's cache checks only the file it compiled; the sphlab modules the loops inline from
-    # (tensor, space, particles, symmetrisation) must be part of the key, or editing one of them
-    # would leave stale compiled loops behind.
-    helpers = [inspect.getsource(importlib.import_module(m)) for m in _HELPERS]
-    key = hashlib.sha256("\n".join([template, numba.__version__, *lines, *sources, *helpers]
+        packages.add(package)
+    sources = [package_source_key(pkg) for pkg in sorted(packages)]
+    key = hashlib.sha256("\n".join([text, numba.__version__, *lines, *sources]
                                    ).encode()).hexdigest()[:16]
     if key in _LOADED:
         return _LOADED[key]
-    head, _, rest = template.partition(BEGIN)
+    head, _, rest = text.partition(BEGIN)
     _, _, tail = rest.partition(END)
-    text = (f"# Generated by sphlab.specialize from sphlab/schemes/passes.py: do not edit.\n"
+    code = (f"# Generated by sphlab.specialize from {template.name}: do not edit.\n"
             f"{head}{BEGIN}\n" + "\n".join(lines) + f"\n{END}{tail}")
-    path = cache_dir() / f"passes_{key}.py"
-    if not path.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)  # concurrent runs may race here; both write the same text
-    name = f"sphlab_passes_{key}"
+    path = specialized_dir() / f"{template.stem}_{key}.py"
+    if not path.exists():  # concurrent runs may race here; both write the same text
+        atomic_write(path, code)
+    name = f"sphlab_{template.stem}_{key}"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
@@ -89,8 +80,13 @@ def passes_for(**functions):
     return module
 
 
-def engine_passes(kernel, wall_model, viscosity):
-    """The loops for one run's kernel, wall model and viscosity operator."""
+def plugin_functions(kernel, wall_model, viscosity) -> dict:
+    """The compiled functions a run's plugins contribute, under the names templates use."""
     sym_w, sym_grad = kernel.pair_functions()
-    return passes_for(shape=kernel.shape, dshape=kernel.dshape, sym_w=sym_w, sym_grad=sym_grad,
-                      project=wall_model.project, pair=viscosity.pair)
+    return dict(shape=kernel.shape, dshape=kernel.dshape, sym_w=sym_w, sym_grad=sym_grad,
+                project=wall_model.project, pair=viscosity.pair)
+
+
+def engine_passes(kernel, wall_model, viscosity):
+    """sphlab's loops (sphlab/schemes/passes.py) for one run's kernel, wall model and viscosity."""
+    return passes_for(TEMPLATE, **plugin_functions(kernel, wall_model, viscosity))

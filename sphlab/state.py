@@ -1,7 +1,9 @@
 """The state a scheme advances: particles, the domain, kernel tensors and the neighbour list.
 
 The assembled plugins sit here too, so that a scheme step reads as the paper's algorithm and
-never needs to know which plugins it was given.
+never needs to know which plugins it was given. Build one with :meth:`State.from_plugins`
+(runs, ``sphlab bench``, ``sphlab.testing`` and the tests all do): it takes the neighbour
+list's skin from the scheme and the plugins' compiled parameters from the plugins.
 """
 
 from __future__ import annotations
@@ -13,7 +15,6 @@ import numpy as np
 from .kernels.tensor import fill_tensor
 from .neighbors import NeighborList
 from .particles import Particles
-from .schemes.passes import max_shift
 from .space import Domain
 from .specialize import engine_passes
 
@@ -28,7 +29,7 @@ class State:
     wall_model: object
     orientation: object
     scene: object
-    skin: float = 0.3
+    skin: float = 0.1  # the neighbour list's skin, a length (scene units, like scene.dx)
     t: float = 0.0
     step: int = 0
     # per-particle kernel tensors G (see sphlab.kernels.tensor) and sigma * det G
@@ -41,6 +42,24 @@ class State:
     # velocities of every particle as the viscous terms see them (WallModel.viscous_velocities)
     ghost_vx: np.ndarray = None
     ghost_vy: np.ndarray = None
+    # the plugins' numbers for their compiled functions (Plugin.compiled_params)
+    wall_prm: tuple = ()
+    visc_prm: tuple = ()
+
+    @classmethod
+    def from_plugins(cls, plugins: dict, particles=None, rng=None) -> "State":
+        """The state for a run's plugins (family -> instance): the scene's particles built
+        with ``rng`` (default: seed 0), or ``particles`` = (p, nf, domain) as given; the
+        neighbour-list skin is the scheme's (:attr:`sphlab.schemes.Scheme.skin`)."""
+        scene, kernel = plugins["scene"], plugins["kernel"]
+        if particles is None:
+            particles = scene.build(kernel, rng if rng is not None else np.random.default_rng(0))
+        p, nf, domain = particles
+        st = cls(p, nf, domain, kernel, plugins["viscosity"], plugins["wall_model"],
+                 plugins["orientation"], scene, skin=plugins["scheme"].skin,
+                 wall_prm=_floats(plugins["wall_model"].compiled_params(plugins)),
+                 visc_prm=_floats(plugins["viscosity"].compiled_params(plugins)))
+        return st
 
     def __post_init__(self):
         self.period = self.domain.period
@@ -56,6 +75,17 @@ class State:
         self.nl = NeighborList(self.kernel.radius, self.skin, n_first=self.nf)
         self.nl.allocate(self.p.x, self.p.y, self.origin, self.period)
 
+    @property
+    def kern(self) -> tuple:
+        """The kernel geometry the passes read: (isotropic?, sigma det G, G00, G01, G10, G11)."""
+        return (self.iso, self.sdet, *self.g)
+
+    @property
+    def props(self) -> tuple:
+        """The per-particle constants the passes read: (mass, wall normal x, y, kind, no-slip)."""
+        p = self.p
+        return (p.m, p.nx, p.ny, p.kind, p.noslip)
+
     def update_tensor(self, force: bool = False) -> None:
         """G from each particle's orientation; an isotropic kernel's G never changes."""
         if self.iso and not force:
@@ -65,9 +95,14 @@ class State:
         self.sdet[:] = self.kernel.sigma / (a * b)
 
     def neighbors_at(self, x, y):
-        """The neighbour table, rebuilt only when some particle moved more than skin / 2."""
+        """The neighbour table for positions (x, y), rebuilt when the list says it must be
+        (:meth:`NeighborList.update`: a particle moved more than its rebuild shift)."""
         nl = self.nl
-        if nl.ref_x is None or max_shift(x, y, nl.ref_x, nl.ref_y, self.period, x.size) > 0.5 * nl.skin:
-            nl.update(x, y, self.origin, self.period, force=True)
+        if nl.update(x, y, self.origin, self.period):
             self.stats["rebuilds"] += 1
         return nl.table, nl.counts
+
+
+def _floats(values) -> tuple:
+    """A plugin's compiled parameters as floats, so that their numba type is one per length."""
+    return tuple(float(v) for v in values)

@@ -15,6 +15,7 @@ binding rules (:mod:`sphlab.specialize`: compiled functions must be module-level
 
 from __future__ import annotations
 
+import inspect
 import math
 
 import numba as nb
@@ -22,7 +23,7 @@ import numpy as np
 
 from .errors import PluginError
 from .kernels.tensor import grad_w_g, tensor_arrays, w_g
-from .specialize import _binding
+from .specialize import binding
 
 __all__ = ["check_kernel", "check_wall_model", "check_orientation"]
 
@@ -46,7 +47,7 @@ def _compiled(plugin, attr: str, label: str):
     fn = getattr(plugin, attr, None)
     _require(fn is not None, label, f"has no {attr!r} function")
     try:
-        _binding(attr, fn)
+        binding(attr, fn)
     except PluginError as exc:
         raise AssertionError(f"{label}: {attr}: {exc}") from None
     return fn
@@ -205,8 +206,19 @@ def _check_plane(shape, dshape, sdet, g, s, rtol, label) -> None:
 # Wall models
 
 
+def _default_plugins(**given) -> dict:
+    """Every family's default plugin with default parameters, overridden by ``given``."""
+    from .registry import registries
+
+    defaults = {"scene": "rayleigh", "scheme": "density_homogenization", "kernel": "m4",
+                "wall_model": "normal_only", "viscosity": "morris", "orientation": "fixed"}
+    regs = registries()
+    return {fam: regs[fam].get(name)() for fam, name in defaults.items()} | given
+
+
 def check_wall_model(wall_model, n: int = 200, seed: int = 0) -> None:
-    """Check a wall model's ``project(cx, cy, nx, ny) -> (px, py)`` on random vectors and normals.
+    """Check a wall model's ``project(cx, cy, nx, ny, prm) -> (px, py)`` on random vectors and
+    normals, with ``prm`` its :meth:`compiled_params` (beside the default plugins).
 
     * ``project`` is a module-level numba dispatcher returning two finite floats;
     * the wall-normal part is kept, p . n = c . n (it keeps the fluid out of the wall);
@@ -223,12 +235,16 @@ def check_wall_model(wall_model, n: int = 200, seed: int = 0) -> None:
              f"its Params ({type(wm.params).__name__}) must derive from sphlab.walls.WallParams, "
              f"whose no_slip and wall_density every scheme reads")
     project = _compiled(wm, "project", label)
+    args = list(inspect.signature(project.py_func).parameters)
+    _require(len(args) == 5, label, f"project must take (cx, cy, nx, ny, prm), not ({', '.join(args)})"
+             f": prm is the tuple of its compiled_params() (sphlab >= 0.4)")
+    prm = tuple(float(v) for v in wm.compiled_params(_default_plugins(wall_model=wm)))
     rng = np.random.default_rng(seed)
     for _ in range(n):
         cx, cy = rng.normal(size=2) * 10.0 ** rng.uniform(-3, 3)
         a, turn = rng.uniform(0, 2 * np.pi, 2)
         nx, ny = math.cos(a), math.sin(a)
-        out = project(cx, cy, nx, ny)
+        out = project(cx, cy, nx, ny, prm)
         _require(len(out) == 2, label, f"project must return (px, py), got {out!r}")
         px, py = float(out[0]), float(out[1])
         case = f"project({cx:.4g}, {cy:.4g}, {nx:.4g}, {ny:.4g}) = ({px:.6g}, {py:.6g})"
@@ -241,7 +257,8 @@ def check_wall_model(wall_model, n: int = 200, seed: int = 0) -> None:
         _require(abs(pt) <= abs(ct) + 1e-12 * size, label,
                  f"{case}: the tangential part grew from {ct:.8g} to {pt:.8g}")
         c, s = math.cos(turn), math.sin(turn)
-        qx, qy = project(c * cx - s * cy, s * cx + c * cy, c * nx - s * ny, s * nx + c * ny)
+        qx, qy = project(c * cx - s * cy, s * cx + c * cy, c * nx - s * ny, s * nx + c * ny,
+                         prm)
         _require(math.hypot(qx - (c * px - s * py), qy - (s * px + c * py)) <= 1e-12 * size,
                  label, f"{case}: not rotation-equivariant (turned by {turn:.4g} rad, the "
                         f"result is ({qx:.6g}, {qy:.6g}) instead of the turned one)")
@@ -266,9 +283,8 @@ def _small_state(seed: int):
     p.vx[:nf] = 0.1 * p.y[:nf] + rng.normal(0, 0.05, nf)
     p.vy[:nf] = rng.normal(0, 0.05, nf)
     p.vx[nf:] = 1.0 * p.noslip[nf:]
-    return nf, State(p, nf, domain, kernel, registry("viscosity").get("none")(),
-                     registry("wall_model").get("normal_only")(),
-                     registry("orientation").get("fixed")(), scene)
+    plugins = _default_plugins(scene=scene, kernel=kernel, viscosity=registry("viscosity").get("none")())
+    return nf, State.from_plugins(plugins, (p, nf, domain))
 
 
 def check_orientation(orientation, seed: int = 0, sign_symmetric: bool = True) -> None:

@@ -46,12 +46,13 @@ def kernel(name, **kw):
 
 def state(k, scheme_params, jitter=0.0, seed=0):
     scene = Lattice(jitter)
-    p, nf, dom = scene.build(k, np.random.default_rng(seed))
     regs = {f: registry(f) for f in ("viscosity", "wall_model", "orientation", "scheme")}
-    st = State(p, nf, dom, k, regs["viscosity"].get("none")(),
-               regs["wall_model"].get("normal_only")(), regs["orientation"].get("fixed")(), scene)
     cls = regs["scheme"].get("density_homogenization")
     scheme = cls(cls.Params(relax_steps=0, **scheme_params))
+    st = State.from_plugins(dict(scene=scene, kernel=k, viscosity=regs["viscosity"].get("none")(),
+                                 wall_model=regs["wall_model"].get("normal_only")(),
+                                 orientation=regs["orientation"].get("fixed")(), scheme=scheme),
+                            rng=np.random.default_rng(seed))
     scheme.prepare(st)
     return scheme, st
 

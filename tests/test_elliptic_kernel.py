@@ -174,17 +174,15 @@ def evaluate(kernel, s, nf, period=(0.0, 0.0), visc=None, iso=None, rho0=1.0):
     nl = build(x, y, np.zeros(2), period, kernel.radius, n_first=nf)  # fluid first in each row
     iso = (not kernel.anisotropic) if iso is None else iso
     rho, pt = np.zeros(n), np.zeros(n)
-    P.density_pass(kernel.shape(0.0), iso, x, y, s["m"], sdet, *g, nl.table, nl.counts, period,
-                   n, rho)
+    kern, props = (iso, sdet, *g), (s["m"], s["nx"], s["ny"], s["kind"], s["noslip"])
+    P.density_pass(kernel.shape(0.0), kern, nl.rows, x, y, period, s["m"], n, rho)
     P.homogenisation_pressure(rho, rho0, pt, n)
     dv = np.zeros((2, nf))
-    P.pressure_pass(iso, x, y, s["m"], pt, s["nx"], s["ny"], sdet, *g, nl.table,
-                    nl.counts, nl.first, period, nf, 1.6, False, dv[0], dv[1])
+    P.pressure_pass(kern, nl.rows, x, y, period, props, pt, nf, 1.6, False, (), dv[0], dv[1])
     acc = np.zeros((2, nf))
-    h = kernel.params.h
-    P.viscosity_pass(iso, x, y, s["vx"], s["vy"], s["m"], rho, s["kind"], s["noslip"], sdet, *g,
-                     nl.table, nl.counts, nl.first, period, nf, visc.params.nu,
-                     visc.params.eta2 * h * h, h * h, False, acc[0], acc[1])
+    vprm = visc.compiled_params({"kernel": kernel})
+    P.viscosity_pass(kern, nl.rows, x, y, period, props, s["vx"], s["vy"], rho, nf, False, vprm,
+                     acc[0], acc[1])
     return rho, dv, acc
 
 

@@ -114,9 +114,8 @@ def test_rayleigh_relaxation_at_rest_leaves_the_axes_along_x():
         cfg = load_config("configs/rayleigh_elliptic.yaml", [
             "scene.length=8", "scene.height=8", f"orientation.name={name}"])
         pl = assemble(cfg)
-        p, nf, dom = pl["scene"].build(pl["kernel"], np.random.default_rng(0))
-        st = State(p, nf, dom, pl["kernel"], pl["viscosity"], pl["wall_model"],
-                   pl["orientation"], pl["scene"])
+        st = State.from_plugins(pl, rng=np.random.default_rng(0))
+        nf = st.nf
         pl["scheme"].prepare(st)
         pl["scheme"].relax(st, 5)
         assert np.all(st.p.theta[:nf] == 0.0), name

@@ -82,10 +82,12 @@ def test_corrector_with_random_orientations_conserves_linear_momentum(pair):
     p, nf, domain = scene.build(kernel, np.random.default_rng(5))
     p.theta[:] = np.random.default_rng(6).uniform(0, 2 * np.pi, p.theta.size)
     regs = {fam: registry(fam) for fam in ("wall_model", "viscosity", "orientation", "scheme")}
-    st = State(p, nf, domain, kernel, regs["viscosity"].get("none")(),
-               regs["wall_model"].get("normal_only")(), regs["orientation"].get("fixed")(), scene)
     scheme_cls = regs["scheme"].get("density_homogenization")
     scheme = scheme_cls(scheme_cls.Params(dt=0.1, correction=2.0))
+    st = State.from_plugins(dict(scene=scene, kernel=kernel, viscosity=regs["viscosity"].get("none")(),
+                                 wall_model=regs["wall_model"].get("normal_only")(),
+                                 orientation=regs["orientation"].get("fixed")(), scheme=scheme),
+                            (p, nf, domain))
     scheme.prepare(st)
     scheme.density(st, p.x, p.y)
     dvx, dvy = np.zeros(nf), np.zeros(nf)

@@ -23,9 +23,7 @@ QUIET = ["run.snapshots=0", "run.figures=false"]
 def _state(config: str, overrides=()):
     cfg = load_config(config, [*QUIET, *overrides])
     plugins = assemble(cfg)
-    p, nf, domain = plugins["scene"].build(plugins["kernel"], np.random.default_rng(cfg.seed))
-    st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
-               plugins["orientation"], plugins["scene"])
+    st = State.from_plugins(plugins, rng=np.random.default_rng(cfg.seed))
     plugins["scheme"].prepare(st)
     return plugins["scheme"], st
 
@@ -55,11 +53,12 @@ def _box_state(viscosity: str = "morris"):
     visc = regs["viscosity"].get(viscosity)
     visc = visc(visc.Params(nu=0.1)) if viscosity != "none" else visc()
     scene = PeriodicBox()
-    p, nf, domain = scene.build(kernel, np.random.default_rng(3))
-    st = State(p, nf, domain, kernel, visc, regs["wall_model"].get("normal_only")(),
-               regs["orientation"].get("fixed")(), scene)
     scheme_cls = regs["scheme"].get("density_homogenization")
     scheme = scheme_cls(scheme_cls.Params(dt=0.1, iterations=4, correction=2.0))
+    st = State.from_plugins(dict(scene=scene, kernel=kernel, viscosity=visc, scheme=scheme,
+                                 wall_model=regs["wall_model"].get("normal_only")(),
+                                 orientation=regs["orientation"].get("fixed")()),
+                            rng=np.random.default_rng(3))
     scheme.prepare(st)
     return scheme, st
 

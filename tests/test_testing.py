@@ -19,7 +19,7 @@ from sphlab.kernels.m4 import M4Kernel, m4_dshape, m4_shape
 from sphlab.orientation import Orientation
 from sphlab.registry import Params, registry
 from sphlab.testing import check_kernel, check_orientation, check_wall_model
-from sphlab.walls import WallModel
+from sphlab.walls import WallModel, WallParams
 
 # ---------------------------------------------------------------------------------------------
 # Every installed plugin passes
@@ -155,35 +155,46 @@ def test_a_kernel_that_jumps_to_zero_at_its_support_is_caught():
 # Wall models: a good one (docs/plugins.md) and broken ones
 
 
-# Fraction of the tangential corrector term a partial-slip wall keeps (0: normal_only, 1: full).
-KEEP = 0.5
+class PartialSlipParams(WallParams):
+    # Fraction of the tangential corrector term kept (0: normal_only, 1: full).
+    keep: float = Field(0.5, ge=0, le=1, description="fraction of the tangential term kept")
 
 
 @nb.njit(cache=True, inline="always")
-def project_partial(cx, cy, nx, ny):
+def project_partial(cx, cy, nx, ny, prm):
+    keep = prm[0]
     c = cx * nx + cy * ny
-    return c * nx + KEEP * (cx - c * nx), c * ny + KEEP * (cy - c * ny)
+    return c * nx + keep * (cx - c * nx), c * ny + keep * (cy - c * ny)
 
 
 class PartialSlipWall(WallModel):
     name = "partial_slip"
-    description = "half of the tangential corrector term (between normal_only and full)"
+    description = "a fraction of the tangential corrector term (between normal_only and full)"
+    Params = PartialSlipParams
     project = staticmethod(project_partial)
+
+    def compiled_params(self, plugins):
+        return (self.params.keep,)
 
 
 @nb.njit(cache=True)
-def project_sticky(cx, cy, nx, ny):  # halves the normal part: fluid leaks into the wall
+def project_sticky(cx, cy, nx, ny, prm):  # halves the normal part: fluid leaks into the wall
     return 0.5 * cx, 0.5 * cy
 
 
 @nb.njit(cache=True)
-def project_pushing(cx, cy, nx, ny):  # doubles the tangential part: the wall drives the flow
+def project_pushing(cx, cy, nx, ny, prm):  # doubles the tangential part: the wall drives the flow
     c = cx * nx + cy * ny
     return c * nx + 2.0 * (cx - c * nx), c * ny + 2.0 * (cy - c * ny)
 
 
 @nb.njit(cache=True)
-def project_biased(cx, cy, nx, ny):  # keeps tangential motion only along walls facing y
+def project_old_signature(cx, cy, nx, ny):  # sphlab <= 0.3: no parameter tuple
+    return cx, cy
+
+
+@nb.njit(cache=True)
+def project_biased(cx, cy, nx, ny, prm):  # keeps tangential motion only along walls facing y
     c = cx * nx + cy * ny
     k = ny * ny
     return c * nx + k * (cx - c * nx), c * ny + k * (cy - c * ny)
@@ -197,7 +208,8 @@ def _wall(fn, name):
     (project_sticky, "the wall-normal part changed"),
     (project_pushing, "the tangential part grew"),
     (project_biased, "not rotation-equivariant"),
-], ids=["sticky", "pushing", "biased"])
+    (project_old_signature, r"project must take \(cx, cy, nx, ny, prm\)"),
+], ids=["sticky", "pushing", "biased", "old-signature"])
 def test_broken_wall_models_are_caught(fn, message):
     with pytest.raises(AssertionError, match=message):
         check_wall_model(_wall(fn, fn.__name__))
@@ -217,9 +229,10 @@ def test_a_wall_model_without_the_family_parameters_is_caught():
 
 def test_the_documented_wall_model_passes():
     check_wall_model(PartialSlipWall)
-    # and it lies between the built-ins: tangential part halved, normal part kept
-    px, py = project_partial(1.0, 2.0, 0.0, 1.0)
-    assert (px, py) == (0.5, 2.0)
+    check_wall_model(PartialSlipWall(PartialSlipParams(keep=1.0)))
+    # and it lies between the built-ins: tangential part scaled by keep, normal part kept
+    assert project_partial(1.0, 2.0, 0.0, 1.0, (0.5,)) == (0.5, 2.0)
+    assert project_partial(1.0, 2.0, 0.0, 1.0, (0.25,)) == (0.25, 2.0)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -80,8 +80,8 @@ def test_coefficient_is_eq9_in_each_frame_and_their_mean(f):
 
 def test_coincident_particles_are_finite():
     assert transform_coefficient(0.0, 0.0, 0.0, 0.0, 1.0) == 1.0
-    assert transformed_pair(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.1, 0.01, 0.0, 0.0,
-                            1.0) == (0.0, 0.0)
+    assert transformed_pair(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0,
+                            (0.1, 0.01, 1.0)) == (0.0, 0.0)
 
 
 def test_equal_to_morris_for_f0():
@@ -90,10 +90,11 @@ def test_equal_to_morris_for_f0():
     rng = np.random.default_rng(1)
     for _ in range(50):
         r = rng.uniform(-2.5, 2.5, 2)
-        args = (*r, *rng.normal(size=4), *rng.uniform(0.9, 1.1, 3), 0.15, 0.0169)
+        args = (*r, *rng.normal(size=4), *rng.uniform(0.9, 1.1, 3))
+        prm = (0.15, 0.0169, 1.69)
         qq = q2(k, rng.uniform(-3, 3), r)
-        got = transformed_pair(*args, qq, q2(k, rng.uniform(-3, 3), r), 1.69)
-        ref = morris_pair(*args, qq, qq, 1.69)
+        got = transformed_pair(*args, qq, q2(k, rng.uniform(-3, 3), r), prm)
+        ref = morris_pair(*args, qq, qq, prm)
         assert got == pytest.approx(ref, rel=1e-14, abs=1e-300)
     s = _particles(rng)
     ref = _viscous(k, MorrisViscosity(MorrisViscosity.Params(nu=0.15)), s, iso=False)
@@ -121,15 +122,13 @@ def _viscous(k, visc, s, iso=None):
     nl = build(s["x"], s["y"], np.zeros(2), s["period"], k.radius)
     iso = (not k.anisotropic) if iso is None else iso
     rho = np.zeros(n)
-    P.density_pass(k.shape(0.0), iso, s["x"], s["y"], s["m"], sdet, *g, nl.table, nl.counts,
-                   s["period"], n, rho)
+    kern = (iso, sdet, *g)
+    P.density_pass(k.shape(0.0), kern, nl.rows, s["x"], s["y"], s["period"], s["m"], n, rho)
     acc = np.zeros((2, n))
-    h2 = k.params.h ** 2
     zeros = np.zeros(n, np.int8)
-    P.viscosity_pass(iso, s["x"], s["y"], s["vx"], s["vy"], s["m"], rho, zeros, zeros, sdet, *g,
-                     nl.table, nl.counts, nl.first, s["period"], n, visc.params.nu,
-                     visc.params.eta2 * h2,
-                     h2, False, acc[0], acc[1])
+    props = (s["m"], np.zeros(n), np.zeros(n), zeros, zeros)
+    P.viscosity_pass(kern, nl.rows, s["x"], s["y"], s["period"], props, s["vx"], s["vy"], rho, n,
+                     False, visc.compiled_params({"kernel": k}), acc[0], acc[1])
     return acc
 
 
@@ -155,7 +154,7 @@ def _second_moments(pair, dshape, sigma_det, g00, g01, g10, g11, h2, half, d):
             u = g00 * rx + g01 * ry
             v = g10 * rx + g11 * ry
             qq = u * u + v * v
-            kx, _ = pair(rx, ry, 1.0, 0.0, gx, gy, 1.0, 1.0, d * d, 1.0, 0.0, qq, qq, h2)
+            kx, _ = pair(rx, ry, 1.0, 0.0, gx, gy, 1.0, 1.0, d * d, qq, qq, (1.0, 0.0, h2))
             dxx -= 0.5 * kx * rx * rx
             dyy -= 0.5 * kx * ry * ry
             dxy -= 0.5 * kx * rx * ry

@@ -16,9 +16,7 @@ QUIET = ["run.snapshots=0", "run.figures=false"]
 def _state(config, overrides=()):
     cfg = load_config(config, [*QUIET, *overrides])
     plugins = assemble(cfg)
-    p, nf, domain = plugins["scene"].build(plugins["kernel"], np.random.default_rng(cfg.seed))
-    st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
-               plugins["orientation"], plugins["scene"])
+    st = State.from_plugins(plugins, rng=np.random.default_rng(cfg.seed))
     plugins["scheme"].prepare(st)
     return plugins["scheme"], st
 

@@ -46,9 +46,7 @@ def one_thread():
 def _state(overrides=()):
     cfg = load_config(CONFIG, [*QUIET, *overrides])
     plugins = assemble(cfg)
-    p, nf, domain = plugins["scene"].build(plugins["kernel"], np.random.default_rng(cfg.seed))
-    st = State(p, nf, domain, plugins["kernel"], plugins["viscosity"], plugins["wall_model"],
-               plugins["orientation"], plugins["scene"], skin=plugins["scheme"].params.skin)
+    st = State.from_plugins(plugins, rng=np.random.default_rng(cfg.seed))
     plugins["scheme"].prepare(st)
     return plugins["scheme"], st
 
@@ -75,12 +73,12 @@ def _box(nu=0.1, **scheme_params):
     kernel = registry("kernel").get("m4")()
     visc_cls = registry("viscosity").get("morris")
     scene = PeriodicBox()
-    p, nf, domain = scene.build(kernel, np.random.default_rng(3))
-    st = State(p, nf, domain, kernel, visc_cls(visc_cls.Params(nu=nu)),
-               registry("wall_model").get("normal_only")(), registry("orientation").get("fixed")(),
-               scene)
     cls = registry("scheme").get("wcsph")
     scheme = cls(cls.Params(**scheme_params))
+    st = State.from_plugins(dict(scene=scene, kernel=kernel, viscosity=visc_cls(visc_cls.Params(nu=nu)),
+                                 wall_model=registry("wall_model").get("normal_only")(),
+                                 orientation=registry("orientation").get("fixed")(), scheme=scheme),
+                            rng=np.random.default_rng(3))
     scheme.prepare(st)
     return scheme, st
 
@@ -195,9 +193,8 @@ def test_continuity_matches_the_time_derivative_of_the_summation_density():
     p, nf = st.p, st.nf
     scheme._summation(st, p.x, p.y)
     drho = np.zeros(nf)
-    st.passes.continuity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m,
-                    p.rho, p.nx, p.ny, st.sdet, *st.g, st.nl.table, st.nl.counts,
-                    st.nl.first, st.period, nf, 0.0, 0.0, drho)
+    st.passes.continuity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.vx, p.vy,
+                              p.rho, nf, 0.0, 0.0, st.wall_prm, drho)
     eps = 1e-5
     rho = []
     for s in (eps, -eps):
@@ -232,9 +229,8 @@ def test_delta_sph_term_matches_a_brute_force_sum():
     p.vy[:] = 0.0  # only the diffusion is left
     dhc, eta2 = 0.1 * 1.0 * scheme.c, 0.01
     drho = np.zeros(nf)
-    st.passes.continuity_pass(st.iso, p.x, p.y, p.vx, p.vy, p.m,
-                    p.rho, p.nx, p.ny, st.sdet, *st.g, st.nl.table, st.nl.counts,
-                    st.nl.first, st.period, nf, dhc, eta2, drho)
+    st.passes.continuity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.vx, p.vy,
+                              p.rho, nf, dhc, eta2, st.wall_prm, drho)
     rx, ry, gx, gy = _m4_grad_brute(p.x, p.y, 16.0)
     rho = p.rho
     terms = (p.m / rho)[None, :] * 2 * (rho[:, None] - rho[None, :]) * (rx * gx + ry * gy) \

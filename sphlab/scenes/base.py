@@ -75,6 +75,23 @@ class Scene(Plugin):
         return lattice_density(kernel, *self.lattice_spacing())
 
 
+def periodic_length_problems(length: float, plugins: dict, what: str) -> list[str]:
+    """A periodic length must hold the neighbour search twice: the minimum image of
+    sphlab.space finds one image of each neighbour only if length >= 2 (radius + skin)."""
+    from ..schemes import Scheme
+
+    kernel, scheme = plugins.get("kernel"), plugins.get("scheme")
+    if kernel is None:
+        return []
+    skin = scheme.skin if scheme is not None else Scheme.default_skin
+    need = 2.0 * (kernel.radius + skin)
+    if length >= need:
+        return []
+    return [f"scene.length: {length:g} is too short for kernel {kernel.name!r}: the {what} "
+            f"must be at least 2 (kernel radius {kernel.radius:g} + neighbour skin {skin:g}) "
+            f"= {need:g}; raise scene.length or lower kernel.h"]
+
+
 def lattice_density(kernel, dx: float, dy: float) -> float:
     """sum_b m_b W(r_b) over an infinite dx-by-dy lattice (m = dx dy), major axis along x."""
     n = int(np.ceil(kernel.radius / min(dx, dy))) + 1

@@ -13,7 +13,7 @@ from pydantic import Field
 from ..diagnostics.profiles import bin_edges, bin_profile
 from ..particles import WALL, Particles
 from ..space import Domain
-from .base import Scene, SceneParams, square_lattice
+from .base import Scene, SceneParams, periodic_length_problems, square_lattice
 
 
 class ChannelParams(SceneParams):
@@ -38,16 +38,7 @@ class ChannelScene(Scene):
     def check(self, plugins: dict) -> list[str]:
         """The periodic length must hold the neighbour search twice: the minimum image of
         sphlab.space finds one image of each neighbour only if length >= 2 (radius + skin)."""
-        kernel, scheme = plugins.get("kernel"), plugins.get("scheme")
-        if kernel is None:
-            return []
-        skin = getattr(getattr(scheme, "params", None), "skin", 0.3)  # as sphlab.run.simulate
-        need = 2.0 * (kernel.radius + skin)
-        if self.params.length >= need:
-            return []
-        return [f"scene.length: {self.params.length:g} is too short for kernel {kernel.name!r}: "
-                f"the periodic length must be at least 2 (kernel radius {kernel.radius:g} + "
-                f"neighbour skin {skin:g}) = {need:g}; raise scene.length or lower kernel.h"]
+        return periodic_length_problems(self.params.length, plugins, "periodic length")
 
     def lattice_spacing(self) -> tuple[float, float]:
         return self._grid()[2:]

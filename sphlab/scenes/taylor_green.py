@@ -39,7 +39,7 @@ from pydantic import Field
 from ..diagnostics.profiles import bin_edges, bin_profile
 from ..particles import Particles
 from ..space import Domain
-from .base import Scene, SceneParams, square_lattice
+from .base import Scene, SceneParams, periodic_length_problems, square_lattice
 from .rayleigh import with_ratio
 
 
@@ -76,16 +76,7 @@ class TaylorGreen(Scene):
 
     def check(self, plugins: dict) -> list[str]:
         """The box must hold the neighbour search twice along each axis (minimum image)."""
-        kernel, scheme = plugins.get("kernel"), plugins.get("scheme")
-        if kernel is None:
-            return []
-        skin = getattr(getattr(scheme, "params", None), "skin", 0.3)
-        need = 2.0 * (kernel.radius + skin)
-        if self.params.length >= need:
-            return []
-        return [f"scene.length: {self.params.length:g} is too small for kernel {kernel.name!r}: "
-                f"the periodic box must be at least 2 (kernel radius {kernel.radius:g} + "
-                f"neighbour skin {skin:g}) = {need:g}; raise scene.length or lower kernel.h"]
+        return periodic_length_problems(self.params.length, plugins, "periodic box")
 
     def build(self, kernel, rng):
         prm, n = self.params, self._n()

@@ -9,10 +9,20 @@ class Scheme(Plugin):
     family = "scheme"
     # Families whose plugins a scheme cannot use, with the reason (checked when a run is set up).
     incompatible: ClassVar[dict] = {}
+    # The neighbour-list skin of a scheme without a ``skin`` parameter (a length, in the scene's
+    # units like scene.dx): lists are reused until a particle has moved half of it.
+    default_skin: ClassVar[float] = 0.3
+    # The target (or reference) density; :meth:`prepare` sets it, from the scene's lattice.
+    rho0: float = 1.0
 
     @property
     def dt(self) -> float:
         return self.params.dt
+
+    @property
+    def skin(self) -> float:
+        """The neighbour-list skin this scheme runs with (its ``skin`` parameter, if it has one)."""
+        return getattr(self.params, "skin", self.default_skin)
 
     def prepare(self, state) -> None:
         """Called once before the first step (e.g. to set the target density)."""

@@ -52,8 +52,9 @@ class DHParams(Params):
     background: float = Field(0.0, ge=0, lt=0.5, description="fraction by which rho0 is lowered")
     # Steps of homogenisation at rest before t = 0, from the jittered lattice.
     relax_steps: int = Field(100, ge=0, description="relaxation steps before t = 0")
-    # Neighbour-list skin, in h: lists are reused until a particle moves skin / 2.
-    skin: float = Field(0.1, ge=0, description="neighbour-list skin (h)")
+    # Neighbour-list skin, a length in the scene's units (like scene.dx, not scaled by
+    # kernel.h): lists are reused until a particle moves skin / 2.
+    skin: float = Field(0.1, ge=0, description="neighbour-list skin (a length, scene units)")
 
     @model_validator(mode="after")
     def _one_strength(self):
@@ -119,36 +120,32 @@ class DensityHomogenization(Scheme):
     def density(self, st, x, y) -> None:
         """Summation density of every particle, walls included, at positions (x, y), into
         st.p.rho (the viscous terms read the walls' own when the wall model says so)."""
-        p, k = st.p, st.kernel
-        table, counts = st.neighbors_at(x, y)
-        st.passes.density_pass(k.shape(0.0), st.iso, x, y, p.m, st.sdet, *st.g, table, counts,
-                               st.period, len(p), p.rho)
+        st.neighbors_at(x, y)
+        st.passes.density_pass(st.kernel.shape(0.0), st.kern, st.nl.rows, x, y, st.period,
+                               st.p.m, len(st.p), st.p.rho)
 
     def correct(self, st, x, y, c, out_x, out_y) -> None:
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
         p, pt = st.p, self._work["pt"]
         n = len(p) if st.wall_model.own_density else st.nf
         st.passes.homogenisation_pressure(p.rho, self.rho0, pt, n)
-        st.passes.pressure_pass(st.iso, x, y, p.m, pt, p.nx, p.ny, st.sdet, *st.g,
-                                st.nl.table, st.nl.counts, st.nl.first, st.period, st.nf, c,
-                                st.wall_model.own_density, out_x, out_y)
+        st.passes.pressure_pass(st.kern, st.nl.rows, x, y, st.period, st.props, pt, st.nf, c,
+                                st.wall_model.own_density, st.wall_prm, out_x, out_y)
 
     def viscous(self, st, out_x, out_y) -> None:
         """Explicit viscous acceleration at x(t), with densities at x(t)."""
-        p, k, v = st.p, st.kernel, st.viscosity
+        p = st.p
         self.density(st, p.x, p.y)
         vx, vy = st.wall_model.viscous_velocities(st)
-        h = k.params.h
-        st.passes.viscosity_pass(st.iso, p.x, p.y, vx, vy, p.m, p.rho, p.kind, p.noslip,
-                                 st.sdet, *st.g, st.nl.table, st.nl.counts, st.nl.first,
-                                 st.period, st.nf, v.params.nu, v.params.eta2 * h * h, h * h,
-                                 st.wall_model.own_density, out_x, out_y)
+        st.passes.viscosity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, vx, vy,
+                                 p.rho, st.nf, st.wall_model.own_density, st.visc_prm,
+                                 out_x, out_y)
 
     def iterate(self, st, n_iter, vx, vy, xs, ys) -> None:
         """N corrector iterations in compiled code, returning to Python only to rebuild the list."""
         done = 0
         while done < n_iter:
-            done += self.corrector_call(st, n_iter - done, vx, vy, xs, ys, 0.5 * st.nl.skin)
+            done += self.corrector_call(st, n_iter - done, vx, vy, xs, ys, st.nl.rebuild_shift)
             if done < n_iter:
                 st.neighbors_at(xs, ys)
 
@@ -156,11 +153,11 @@ class DensityHomogenization(Scheme):
         """One compiled call of up to ``n_iter`` iterations; it stops early (returning the
         number done) once a tentative position is ``max_shift`` from the list's positions."""
         p, w, nl = st.p, self._work, st.nl
+        ctl = (n_iter, self.params.dt, self.strength, self.rho0, st.nf, st.wall_model.own_density)
         return st.passes.corrector_iterations(
-            st.kernel.shape(0.0), st.iso, n_iter, self.params.dt, self.strength,
-            self.rho0, p.x, p.y, vx, vy, xs, ys, p.m, p.rho, w["pt"], p.nx, p.ny,
-            st.sdet, *st.g, nl.table, nl.counts, nl.first, st.period, nl.ref_x, nl.ref_y,
-            max_shift, st.nf, st.wall_model.own_density, w["dvx"], w["dvy"])
+            st.kernel.shape(0.0), st.kern, nl.rows, (nl.ref_x, nl.ref_y, max_shift), p.x, p.y,
+            st.period, st.props, ctl, st.wall_prm, vx, vy, xs, ys, p.rho, w["pt"],
+            w["dvx"], w["dvy"])
 
     def step(self, st, at_rest: bool = False) -> None:
         """One time step; ``at_rest`` (the relaxation) drops explicit terms and stops the walls."""

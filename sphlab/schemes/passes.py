@@ -1,4 +1,4 @@
-"""The compiled pair loops every scheme is made of.
+"""The compiled pair loops every scheme is made of: a template, never imported itself.
 
 Each pass gathers, for each particle a, a sum over the rows of a neighbour table, so the loops
 are parallel without racing writes and give the same bits on every run with one thread.
@@ -9,10 +9,23 @@ particles' kernels), which makes every gradient term antisymmetric in (a, b) and
 linear momentum. For an isotropic kernel the two are equal and one evaluation is made.
 
 The plugins' compiled functions (``shape``, ``dshape``, ``sym_w``, ``sym_grad``, ``project``,
-``pair``) are globals of
-this module, bound in the block below, so that numba inlines them and caches the result on
-disk. :mod:`sphlab.specialize` makes, per combination of plugins, a copy of this module with
-that block rebinding them; this file itself is the copy for (m4, normal_only, morris).
+``pair``) are globals of this module, bound in the block below, so that numba inlines them and
+caches the result on disk. :func:`sphlab.specialize.engine_passes` writes, per combination of
+plugins, a copy of this file with that block binding them, and imports the copy; this file is
+never imported as ``sphlab.schemes.passes`` (it refuses), so no loop can run with a binding
+nobody chose. A plugin's numbers reach its functions as a tuple of floats (``wprm`` for the
+wall model's ``project``, ``vprm`` for the viscosity operator's ``pair``:
+:meth:`sphlab.registry.Plugin.compiled_params`), so one compiled loop serves every value.
+
+The read-only inputs travel in small tuples (built by :class:`sphlab.state.State`), so that a
+scheme's step reads as the paper's sequence of operations:
+
+    kern  = (iso, sdet, g00, g01, g10, g11)   the kernel geometry: isotropic?, sigma det G, G
+    rows  = (table, counts, first)            the neighbour table (fluid neighbours first)
+    props = (m, nx, ny, kind, noslip)         per-particle constants: mass, wall normal, flags
+
+Outputs (and anything a loop writes) are always separate arguments: numba may lose writes
+through arrays unpacked from a tuple inside a ``parallel=True`` loop (numba issue 5872).
 
 Wall particles of the scene take part in all sums. Which density a wall particle b has in a
 fluid-wall pair term is the wall model's ``wall_density`` (``wall_own``): its own summation
@@ -30,6 +43,10 @@ import numpy as np
 from sphlab.particles import velocity_partner_rho
 from sphlab.space import min_image
 
+if __name__ == "sphlab.schemes.passes":
+    raise ImportError("sphlab/schemes/passes.py is the template of the engine's loops, with no "
+                      "plugins bound; get the loops from sphlab.specialize.engine_passes()")
+
 # Reassociation in the pair sums, so that they vectorise (not "fast" NaN/inf handling, which the
 # stability monitor relies on). No "contract" (fused multiply-add): with numba 0.68 a parallel
 # loop's FMA fusion differs between the freshly compiled code and the same code loaded from the
@@ -37,61 +54,52 @@ from sphlab.space import min_image
 FAST = {"reassoc"}
 
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
-from sphlab.kernels.m4 import m4_dshape as dshape, m4_shape as shape  # noqa: E402
-from sphlab.kernels.symmetrization import mean_kernel_grad as sym_grad  # noqa: E402
-from sphlab.kernels.symmetrization import mean_kernel_w as sym_w  # noqa: E402
-from sphlab.viscosity.morris import morris_pair as pair  # noqa: E402
-from sphlab.walls.normal_only import project_normal as project  # noqa: E402
 # --- end of plugin bindings
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def pair_w(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
+def pair_w(kern, a, b, rx, ry):
     """W_ab, symmetrised as the kernel's ``pair`` parameter says (``sym_w``)."""
-    return sym_w(shape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3)
+    iso, sdet, g00, g01, g10, g11 = kern
+    return sym_w(shape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+                 g00[b], g01[b], g10[b], g11[b])
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def pair_grad(iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3):
-    """grad_a W_ab, antisymmetric in (a, b) for either symmetrisation (``sym_grad``)."""
-    return sym_grad(dshape, iso, rx, ry, sa, sb, ga0, ga1, ga2, ga3, gb0, gb1, gb2, gb3)
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period):
-    """r_ab = r_a - r_b under the minimum image, and grad_a W_ab: (rx, ry, gx, gy)."""
+def pair_geometry(kern, a, b, x, y, period):
+    """r_ab = r_a - r_b under the minimum image, and grad_a W_ab (antisymmetric in a, b for
+    either symmetrisation, ``sym_grad``): (rx, ry, gx, gy)."""
+    iso, sdet, g00, g01, g10, g11 = kern
     rx = min_image(x[a] - x[b], period[0])
     ry = min_image(y[a] - y[b], period[1])
-    gx, gy = pair_grad(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
-                       g11[a], g00[b], g01[b], g10[b], g11[b])
+    gx, gy = sym_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+                      g00[b], g01[b], g10[b], g11[b])
     return rx, ry, gx, gy
 
 
 @nb.njit(cache=True, fastmath=FAST)
-def density_pass(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
-                 n, rho):
+def density_pass(w0, kern, rows, x, y, period, m, n, rho):
     """Eq. 1, rho_a = m_a W_aa + sum_b m_b W_ab, for particles a < n (self term included)."""
-    density_range(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period, 0, n, rho)
+    density_range(w0, kern, rows, x, y, period, m, 0, n, rho)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
-def density_range(w0, iso, x, y, m, sdet, g00, g01, g10, g11, table, counts, period,
-                  lo, hi, rho):
-    """Eq. 1 for the particles lo <= a < hi (the walls alone: lo = nf, hi = n)."""
+def density_range(w0, kern, rows, x, y, period, m, lo, hi, rho):
+    """Eq. 1 for the particles lo <= a < hi (the walls alone: lo = nf, hi = n); w0 = w(0)."""
+    sdet = kern[1]
+    table, counts = rows[0], rows[1]
     for a in nb.prange(lo, hi):
         s = m[a] * sdet[a] * w0
         for k in range(counts[a]):
             b = table[a, k]
             rx = min_image(x[a] - x[b], period[0])
             ry = min_image(y[a] - y[b], period[1])
-            s += m[b] * pair_w(iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a],
-                               g11[a], g00[b], g01[b], g10[b], g11[b])
+            s += m[b] * pair_w(kern, a, b, rx, ry)
         rho[a] = s
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
-def pressure_pass(iso, x, y, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, counts,
-                  first, period, nf, c, wall_own, outx, outy):
+def pressure_pass(kern, rows, x, y, period, props, pt, nf, c, wall_own, wprm, outx, outy):
     """The symmetric pressure-gradient sum for fluid particles a < nf:
 
         out_a = -c sum_b m_b (pt_a + pt_b) grad_a W_ab,    pt = p / rho^2.
@@ -100,23 +108,24 @@ def pressure_pass(iso, x, y, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, cou
     push from dense to sparse (grad_a W_ab points from a towards b); with pt = P / rho^2 and
     c = 1 it is the WCSPH pressure acceleration. Fluid-wall terms take the wall particle's own
     pt_b (``wall_own``; pt must then hold the walls' values too) or the mirror pt_b = pt_a, and
-    pass through the wall model's ``project`` with the wall particle's normal. A row's fluid
-    neighbours come first (``first[a]`` of them), its wall neighbours after.
+    pass through the wall model's ``project`` with the wall particle's normal.
     """
+    table, counts, first = rows
+    m, nx, ny = props[0], props[1], props[2]
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
         for k in range(first[a]):
             b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
+            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             f = m[b] * (pt[a] + pt[b])
             sx += f * gx
             sy += f * gy
         for k in range(first[a], counts[a]):
             b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
+            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             f = m[b] * (pt[a] + (pt[b] if wall_own else pt[a]))
-            wx, wy = project(f * gx, f * gy, nx[b], ny[b])
+            wx, wy = project(f * gx, f * gy, nx[b], ny[b], wprm)
             sx += wx
             sy += wy
         outx[a] = -c * sx
@@ -124,28 +133,29 @@ def pressure_pass(iso, x, y, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, cou
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
-def continuity_pass(iso, x, y, vx, vy, m, rho, nx, ny, sdet,
-                    g00, g01, g10, g11, table, counts, first, period, nf, dhc, eta2, drho):
+def continuity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, dhc, eta2, wprm, drho):
     """d rho_a/dt = sum_b m_b (v_a - v_b) . grad_a W_ab + delta-SPH, for fluid particles a < nf.
 
     ``dhc`` = delta h c (0: no diffusion; Molteni & Colagrossi 2009). Fluid-wall gradients go
     through the wall model's ``project``; the diffusion skips wall particles, whose mirrored
-    density equals rho_a. Fluid neighbours come first in a row (``first[a]``), walls after.
+    density equals rho_a.
     """
+    table, counts, first = rows
+    m, nx, ny = props[0], props[1], props[2]
     for a in nb.prange(nf):
         s = 0.0
         d = 0.0
         for k in range(first[a]):
             b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
+            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             s += m[b] * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy)
             if dhc > 0.0:
                 d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
                       / (rx * rx + ry * ry + eta2))
         for k in range(first[a], counts[a]):
             b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
-            px, py = project(gx, gy, nx[b], ny[b])
+            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+            px, py = project(gx, gy, nx[b], ny[b], wprm)
             s += m[b] * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py)
         drho[a] = s + dhc * d
 
@@ -158,21 +168,21 @@ def homogenisation_pressure(rho, rho0, pt, n):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def _viscous_pair(a, b, rho_b, iso, x, y, vx, vy, m, rho, sdet, g00, g01, g10, g11, period,
-                  nu, eta2, h2):
-    rx, ry, gx, gy = pair_geometry(a, b, iso, x, y, sdet, g00, g01, g10, g11, period)
+def viscous_pair(kern, a, b, rho_b, x, y, period, vx, vy, m, rho, vprm):
+    """The viscosity operator's ``pair`` for (a, b), given the kernel coordinates
+    qa2 = |G_a r|^2 and qb2 = |G_b r|^2 of the pair in both particles' frames."""
+    g00, g01, g10, g11 = kern[2], kern[3], kern[4], kern[5]
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
     ua = g00[a] * rx + g01[a] * ry
     va = g10[a] * rx + g11[a] * ry
     ub = g00[b] * rx + g01[b] * ry
     vb = g10[b] * rx + g11[b] * ry
     return pair(rx, ry, vx[a] - vx[b], vy[a] - vy[b], gx, gy, rho[a], rho_b, m[b],
-                nu, eta2, ua * ua + va * va, ub * ub + vb * vb, h2)
+                ua * ua + va * va, ub * ub + vb * vb, vprm)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
-def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
-                   g00, g01, g10, g11, table, counts, first, period, nf, nu, eta2, h2,
-                   wall_own, ax, ay):
+def viscosity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, wall_own, vprm, ax, ay):
     """The viscous acceleration of fluid particles a < nf from the viscosity operator's ``pair``.
 
     Fluid-fluid pairs (the first ``first[a]`` of a row) and fluid-wall pairs of no-slip walls,
@@ -181,13 +191,14 @@ def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
     own (``wall_own``) or the mirror rho_a; slip walls exchange no tangential momentum, so
     their particles add nothing.
     """
+    table, counts, first = rows
+    m, kind, noslip = props[0], props[3], props[4]
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
         for k in range(first[a]):
             b = table[a, k]
-            tx, ty = _viscous_pair(a, b, rho[b], iso, x, y, vx, vy, m, rho, sdet, g00, g01,
-                                   g10, g11, period, nu, eta2, h2)
+            tx, ty = viscous_pair(kern, a, b, rho[b], x, y, period, vx, vy, m, rho, vprm)
             sx += tx
             sy += ty
         for k in range(first[a], counts[a]):
@@ -196,8 +207,8 @@ def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
             # a slip wall's particle (rho_b < 0) adds nothing: a select, so the loop vectorises
             skip = rho_b < 0.0
             rho_b = rho[b] if wall_own else rho_b
-            tx, ty = _viscous_pair(a, b, rho[a] if skip else rho_b, iso, x, y, vx, vy, m, rho,
-                                   sdet, g00, g01, g10, g11, period, nu, eta2, h2)
+            tx, ty = viscous_pair(kern, a, b, rho[a] if skip else rho_b, x, y, period, vx, vy,
+                                  m, rho, vprm)
             sx += 0.0 if skip else tx
             sy += 0.0 if skip else ty
         ax[a] = sx
@@ -205,8 +216,7 @@ def viscosity_pass(iso, x, y, vx, vy, m, rho, kind, noslip, sdet,
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
-def ghost_velocity_pass(iso, x, y, vx, vy, sdet, g00, g01, g10, g11, table, counts, first,
-                        period, nf, n, gvx, gvy):
+def ghost_velocity_pass(kern, rows, x, y, period, vx, vy, nf, n, gvx, gvy):
     """Ghost velocities of the wall particles nf <= w < n (Adami, Hu & Adams, JCP 231, 2012,
     Eq. 22-23): the fluid's velocity extrapolated through the wall,
 
@@ -217,6 +227,7 @@ def ghost_velocity_pass(iso, x, y, vx, vy, sdet, g00, g01, g10, g11, table, coun
     the wall surface (halfway between the particles it reflects), not at the wall rows.
     A wall particle without fluid in its support carries the wall's velocity.
     """
+    table, first = rows[0], rows[2]
     for w in nb.prange(nf, n):
         sw = 0.0
         su = 0.0
@@ -225,8 +236,7 @@ def ghost_velocity_pass(iso, x, y, vx, vy, sdet, g00, g01, g10, g11, table, coun
             b = table[w, k]
             rx = min_image(x[w] - x[b], period[0])
             ry = min_image(y[w] - y[b], period[1])
-            ww = pair_w(iso, rx, ry, sdet[w], sdet[b], g00[w], g01[w], g10[w],
-                        g11[w], g00[b], g01[b], g10[b], g11[b])
+            ww = pair_w(kern, w, b, rx, ry)
             sw += ww
             su += ww * vx[b]
             sv += ww * vy[b]
@@ -236,53 +246,50 @@ def ghost_velocity_pass(iso, x, y, vx, vy, sdet, g00, g01, g10, g11, table, coun
 
 
 @nb.njit(cache=True)
-def max_shift(x, y, x0, y0, period, n):
-    """The largest displacement of particles < n from reference positions (minimum image)."""
-    m = 0.0
-    for i in range(n):
-        dx = min_image(x[i] - x0[i], period[0])
-        dy = min_image(y[i] - y0[i], period[1])
-        m = max(m, dx * dx + dy * dy)
-    return np.sqrt(m)
+def tentative_move(x, y, vx, vy, dt, xs, ys, ref_x, ref_y, period, nf, shift2):
+    """x* = x + v dt for the fluid, and the largest squared shift from the neighbour table's
+    positions (``shift2`` on entry: the walls', whose tentative positions are fixed)."""
+    for a in range(nf):
+        xs[a] = x[a] + dt * vx[a]
+        ys[a] = y[a] + dt * vy[a]
+        dx = min_image(xs[a] - ref_x[a], period[0])
+        dy = min_image(ys[a] - ref_y[a], period[1])
+        shift2 = max(shift2, dx * dx + dy * dy)
+    return shift2
 
 
 @nb.njit(cache=True)
-def corrector_iterations(w0, iso, n_iter, dt, c, rho0, x, y, vx, vy, xs, ys, m, rho, pt,
-                         nx, ny, sdet, g00, g01, g10, g11, table, counts, first, period, ref_x,
-                         ref_y, half_skin, nf, wall_own, dvx, dvy):
+def corrector_iterations(w0, kern, rows, ref, x, y, period, props, ctl, wprm, vx, vy, xs, ys,
+                         rho, pt, dvx, dvy):
     """Up to ``n_iter`` corrector iterations of the density homogenisation, in compiled code:
 
         x* = x + v dt (fluid; walls are already at xs), rho* (Eq. 1), pt = (rho* - rho0)/rho*^2,
         dv = -C sum_b m_b (pt_a + pt_b) grad_a W_ab (Eq. 4), v += dv (Eq. 5).
 
-    rho* and pt are summed for the walls too when their own density enters the wall terms
-    (``wall_own``); with the mirror they would never be read.
+    ``ctl`` = (n_iter, dt, C, rho0, nf, wall_own); ``ref`` = (ref_x, ref_y, rebuild_shift): the
+    neighbour table's positions and its rebuild rule (NeighborList.rebuild_shift). rho* and pt
+    are summed for the walls too when their own density enters the wall terms (``wall_own``);
+    with the mirror they would never be read.
 
     Returns the number of iterations done: fewer than ``n_iter`` when a tentative position has
-    moved more than half the skin from where the neighbour table was built (the caller rebuilds
-    the table at xs and calls again for the rest).
+    moved more than the rebuild shift from where the neighbour table was built (the caller
+    rebuilds the table at xs and calls again for the rest).
     """
-    # the walls' tentative positions do not change within a step: their shift, once
-    walls2 = 0.0
+    n_iter, dt, c, rho0, nf, wall_own = ctl
+    ref_x, ref_y, rebuild_shift = ref
+    walls2 = 0.0  # the walls' tentative positions do not change within a step: their shift, once
     for a in range(nf, x.size):
         dx = min_image(xs[a] - ref_x[a], period[0])
         dy = min_image(ys[a] - ref_y[a], period[1])
         walls2 = max(walls2, dx * dx + dy * dy)
+    nd = x.size if wall_own else nf
     for it in range(n_iter):
-        shift2 = walls2
-        for a in range(nf):  # the tentative move and the largest shift, in one sweep
-            xs[a] = x[a] + dt * vx[a]
-            ys[a] = y[a] + dt * vy[a]
-            dx = min_image(xs[a] - ref_x[a], period[0])
-            dy = min_image(ys[a] - ref_y[a], period[1])
-            shift2 = max(shift2, dx * dx + dy * dy)
-        if np.sqrt(shift2) > half_skin:
+        shift2 = tentative_move(x, y, vx, vy, dt, xs, ys, ref_x, ref_y, period, nf, walls2)
+        if np.sqrt(shift2) > rebuild_shift:
             return it
-        nd = x.size if wall_own else nf
-        density_pass(w0, iso, xs, ys, m, sdet, g00, g01, g10, g11, table, counts, period, nd, rho)
+        density_pass(w0, kern, rows, xs, ys, period, props[0], nd, rho)
         homogenisation_pressure(rho, rho0, pt, nd)
-        pressure_pass(iso, xs, ys, m, pt, nx, ny, sdet, g00, g01, g10, g11, table, counts,
-                      first, period, nf, c, wall_own, dvx, dvy)
+        pressure_pass(kern, rows, xs, ys, period, props, pt, nf, c, wall_own, wprm, dvx, dvy)
         for a in range(nf):
             vx[a] += dvx[a]
             vy[a] += dvy[a]

@@ -135,8 +135,9 @@ class WCSPHParams(Params):
     relax_steps: int = Field(400, ge=0, description="damped relaxation steps before t = 0")
     # Fraction of the fluid velocity removed after each relaxation step (damping rate / dt).
     relax_damping: float = Field(0.05, gt=0, le=1, description="velocity damping per relax step")
-    # Neighbour-list skin, in h: lists are reused until a particle moves skin / 2.
-    skin: float = Field(0.3, ge=0, description="neighbour-list skin (h)")
+    # Neighbour-list skin, a length in the scene's units (like scene.dx, not scaled by
+    # kernel.h): lists are reused until a particle moves skin / 2.
+    skin: float = Field(0.3, ge=0, description="neighbour-list skin (a length, scene units)")
 
     @model_validator(mode="before")
     @classmethod
@@ -208,37 +209,31 @@ class WCSPH(Scheme):
         self._summation(st, x, y)
 
     def _summation(self, st, x, y) -> None:
-        p, k = st.p, st.kernel
-        table, counts = st.neighbors_at(x, y)
-        st.passes.density_pass(k.shape(0.0), st.iso, x, y, p.m, st.sdet, *st.g, table, counts,
-                               st.period, len(p), p.rho)
+        st.neighbors_at(x, y)
+        st.passes.density_pass(st.kernel.shape(0.0), st.kern, st.nl.rows, x, y, st.period,
+                               st.p.m, len(st.p), st.p.rho)
 
     def _forces(self, st, at_rest: bool) -> None:
         """a(x, rho, v) at the current state into work ax, ay (summation density first)."""
         prm, p, k, w, nf = self.params, st.p, st.kernel, self._work, st.nf
-        table, counts = st.neighbors_at(p.x, p.y)
+        st.neighbors_at(p.x, p.y)
         st.orientation.update(st)
         st.update_tensor()
         own = st.wall_model.own_density
         if prm.density == "summation" or at_rest:
             self._summation(st, p.x, p.y)
         elif own:  # the walls' own density is their summation density, also with continuity
-            st.passes.density_range(k.shape(0.0), st.iso, p.x, p.y, p.m, st.sdet, *st.g, table,
-                                    counts, st.period, nf, len(p), p.rho)
+            st.passes.density_range(k.shape(0.0), st.kern, st.nl.rows, p.x, p.y, st.period,
+                                    p.m, nf, len(p), p.rho)
         c2 = self.c * self.c
         EOS[prm.eos](p.rho, self.rho0, c2, prm.gamma, prm.background * self.rho0 * c2,
                      len(p) if own else nf, w["pt"])
-        st.passes.pressure_pass(st.iso, p.x, p.y, p.m, w["pt"], p.nx, p.ny, st.sdet,
-                                *st.g, table, counts, st.nl.first, st.period, nf, 1.0, own,
-                                w["ax"], w["ay"])
-        v = st.viscosity
-        if v.active and not at_rest:
-            h = k.params.h
+        st.passes.pressure_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, w["pt"], nf,
+                                1.0, own, st.wall_prm, w["ax"], w["ay"])
+        if st.viscosity.active and not at_rest:
             vx, vy = st.wall_model.viscous_velocities(st)
-            st.passes.viscosity_pass(st.iso, p.x, p.y, vx, vy, p.m, p.rho, p.kind, p.noslip,
-                                     st.sdet, *st.g, table, counts, st.nl.first, st.period, nf,
-                                     v.params.nu, v.params.eta2 * h * h, h * h, own,
-                                     w["vax"], w["vay"])
+            st.passes.viscosity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, vx, vy,
+                                     p.rho, nf, own, st.visc_prm, w["vax"], w["vay"])
             w["ax"] += w["vax"]
             w["ay"] += w["vay"]
         self._check_force_bound(st)
@@ -269,11 +264,11 @@ class WCSPH(Scheme):
         xs, ys = w["xs"], w["ys"]
         xs[:] = p.x + 0.5 * dt * p.vx
         ys[:] = p.y + 0.5 * dt * p.vy
-        table, counts = st.neighbors_at(xs, ys)
+        st.neighbors_at(xs, ys)
         h = self.h_mean
-        st.passes.continuity_pass(st.iso, xs, ys, p.vx, p.vy, p.m, p.rho, p.nx, p.ny,
-                                  st.sdet, *st.g, table, counts, st.nl.first, st.period, nf,
-                                  prm.delta * h * self.c, DELTA_ETA2 * h * h, w["drho"])
+        st.passes.continuity_pass(st.kern, st.nl.rows, xs, ys, st.period, st.props, p.vx, p.vy,
+                                  p.rho, nf, prm.delta * h * self.c, DELTA_ETA2 * h * h,
+                                  st.wall_prm, w["drho"])
         p.rho[:nf] += dt * w["drho"]
 
     def step(self, st, at_rest: bool = False) -> None:

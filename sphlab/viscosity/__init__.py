@@ -1,10 +1,12 @@
 """Viscosity operators: the explicit viscous acceleration of the predictor.
 
-An operator contributes ``pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, nu, eta2, qa2, qb2,
-h2) -> (ax, ay)``: the acceleration of particle a due to b, with r = r_a - r_b, dv = v_a - v_b,
+An operator contributes ``pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, qa2, qb2, prm)
+-> (ax, ay)``: the acceleration of particle a due to b, with r = r_a - r_b, dv = v_a - v_b,
 (gx, gy) the symmetrised grad_a W_ab, qa2 = |G_a r|^2 and qb2 = |G_b r|^2 the squared kernel
-coordinates of the pair in a's and b's frames, and h2 = h^2. The kinematic viscosity ``nu`` is
-the operator's parameter; scenes read it for their analytic references.
+coordinates of the pair in a's and b's frames, and ``prm`` the operator's
+:meth:`compiled_params`: by default (nu, eta^2 h^2, h^2), an operator with more numbers
+appends them. The kinematic viscosity ``nu`` is the operator's parameter; scenes read it for
+their analytic references.
 """
 
 from typing import ClassVar
@@ -33,3 +35,8 @@ class Viscosity(Plugin):
     @property
     def active(self) -> bool:
         return self.params.nu > 0.0
+
+    def compiled_params(self, plugins: dict) -> tuple[float, ...]:
+        """(nu, eta^2 as a squared length, h^2): eta2 is given in units of h^2."""
+        h = plugins["kernel"].params.h
+        return (self.params.nu, self.params.eta2 * h * h, h * h)

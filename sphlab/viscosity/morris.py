@@ -16,8 +16,9 @@ def morris_factor(rx, ry, gx, gy, rho_a, rho_b, m_b, nu, eta2):
 
 
 @nb.njit(cache=True, inline="always")
-def morris_pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, nu, eta2, qa2, qb2, h2):
-    k = morris_factor(rx, ry, gx, gy, rho_a, rho_b, m_b, nu, eta2)
+def morris_pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, qa2, qb2, prm):
+    """prm = (nu, eta^2, h^2) (Viscosity.compiled_params)."""
+    k = morris_factor(rx, ry, gx, gy, rho_a, rho_b, m_b, prm[0], prm[1])
     return k * dvx, k * dvy
 
 

@@ -12,7 +12,7 @@ class NoViscosityParams(Params):
 
 
 @nb.njit(cache=True, inline="always")
-def no_pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, nu, eta2, qa2, qb2, h2):
+def no_pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, qa2, qb2, prm):
     return 0.0, 0.0
 
 
@@ -21,3 +21,6 @@ class NoViscosity(Viscosity):
     description = "inviscid: no viscous term"
     Params = NoViscosityParams
     pair = staticmethod(no_pair)
+
+    def compiled_params(self, plugins: dict) -> tuple[float, ...]:
+        return ()

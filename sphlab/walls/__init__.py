@@ -1,8 +1,9 @@
 """Wall models: how a fluid particle feels a wall's particles.
 
-A wall model contributes one compiled function, ``project(cx, cy, nx, ny) -> (cx, cy)``, applied
-to each fluid-wall term of the velocity corrector (paper Eq. 4); (nx, ny) is the wall particle's
-unit normal. Which walls are slip or no-slip is the scene's business, not the wall model's.
+A wall model contributes one compiled function, ``project(cx, cy, nx, ny, prm) -> (cx, cy)``,
+applied to each fluid-wall term of the velocity corrector (paper Eq. 4); (nx, ny) is the wall
+particle's unit normal and ``prm`` the model's :meth:`~sphlab.registry.Plugin.compiled_params`
+(a tuple of floats; empty for the built-in models). Which walls are slip or no-slip is the scene's business, not the wall model's.
 
 Every wall model also has two parameters (:class:`WallParams`; a wall model with parameters of
 its own subclasses it): the velocity a no-slip wall's particles carry in the viscous terms, and
@@ -54,7 +55,6 @@ class WallModel(Plugin):
         gvx, gvy = st.ghost_vx, st.ghost_vy
         gvx[: st.nf] = p.vx[: st.nf]
         gvy[: st.nf] = p.vy[: st.nf]
-        st.passes.ghost_velocity_pass(st.iso, p.x, p.y, p.vx, p.vy, st.sdet, *st.g,
-                                      st.nl.table, st.nl.counts, st.nl.first, st.period,
+        st.passes.ghost_velocity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, p.vx, p.vy,
                                       st.nf, len(p), gvx, gvy)
         return gvx, gvy

@@ -6,7 +6,7 @@ from . import WallModel
 
 
 @nb.njit(cache=True, inline="always")
-def project_full(cx, cy, nx, ny):
+def project_full(cx, cy, nx, ny, prm):
     return cx, cy
 
 

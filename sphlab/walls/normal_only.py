@@ -9,7 +9,7 @@ from . import WallModel
 
 
 @nb.njit(cache=True, inline="always")
-def project_normal(cx, cy, nx, ny):
+def project_normal(cx, cy, nx, ny, prm):
     c = cx * nx + cy * ny
     return c * nx, c * ny
 
