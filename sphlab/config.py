@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import copy
 import difflib
-from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
@@ -65,10 +64,20 @@ def _section_model(family: str, reg: Registry):
     return Annotated[Union[tuple(members)], Field(discriminator="name")]
 
 
-@lru_cache(maxsize=None)
+_MODEL: tuple = (None, None)  # (the registries a model was derived from, the model)
+
+
 def config_model() -> type[BaseModel]:
-    """The RunConfig model for the plugins installed now."""
+    """The RunConfig model for the plugins installed now: derived again whenever the
+    registries are (``registries(reload=True)``), so the schema never outlives them."""
+    global _MODEL
     regs = registries()
+    if _MODEL[0] is not regs:
+        _MODEL = (regs, _derive_model(regs))
+    return _MODEL[1]
+
+
+def _derive_model(regs) -> type[BaseModel]:
     fields: dict[str, Any] = {}
     for family in FAMILIES:
         model = _section_model(family, regs[family])

@@ -33,6 +33,13 @@ class MonitorParams(BaseModel):
     min_viscosity_ratio: float = Field(0.2, ge=0)
 
 
+def monitor_params(given: MonitorParams, scene) -> MonitorParams:
+    """The bounds a run is monitored with: the scene's ``monitor_defaults`` for its own flow,
+    under every bound the config sets itself (``run.monitor``)."""
+    own = {k: v for k, v in scene.monitor_defaults.items() if k not in given.model_fields_set}
+    return given.model_copy(update=own) if own else given
+
+
 def profile_noise(u: np.ndarray, U: float) -> float:
     """Estimate of bin-to-bin noise: white noise of std s gives second differences of std s sqrt(6)."""
     u = u[np.isfinite(u)]

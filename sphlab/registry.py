@@ -123,7 +123,7 @@ def _entry_points(group: str):
     return metadata.entry_points(group=group)
 
 
-def _load(group: str, family: str) -> Registry:
+def load_group(group: str, family: str) -> Registry:
     reg = Registry(family, group)
     for ep in sorted(_entry_points(group), key=lambda e: (e.dist.name if e.dist else "", e.name)):
         dist = f"{ep.dist.name} {ep.dist.version}" if ep.dist else "unknown distribution"
@@ -146,7 +146,7 @@ def registries(reload: bool = False) -> dict[str, Registry]:
     """All families, discovered once per process."""
     global _REGISTRIES
     if _REGISTRIES is None or reload:
-        regs = {family: _load(group, family) for family, group in FAMILIES.items()}
+        regs = {family: load_group(group, family) for family, group in FAMILIES.items()}
         if not regs["kernel"].entries:
             raise PluginError(
                 "no kernel plugins found: sphlab's own entry points are missing. "

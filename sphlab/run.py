@@ -16,10 +16,11 @@ import numpy as np
 
 from . import __version__
 from .config import to_dict
-from .diagnostics.order import mean_psi6
+from .diagnostics.sampled import diagnostics
 from .errors import PluginError, UserError
-from .monitor import StabilityMonitor, Unstable, profile_noise
+from .monitor import StabilityMonitor, Unstable, monitor_params, profile_noise
 from .registry import registries
+from .scenes.base import RunRecord
 from .state import State
 
 
@@ -30,6 +31,7 @@ class RunResult:
     timeseries: list = field(default_factory=list)  # one dict per sample
     snapshots: list = field(default_factory=list)  # [(t, {field: array}), ...]
     traceback: str = ""
+    probes: list = field(default_factory=list)  # the diagnostics sampled (not written)
 
 
 def assemble(cfg):
@@ -71,25 +73,15 @@ def assemble(cfg):
     return plugins
 
 
-def _sample(st, scheme, U) -> tuple[tuple, dict]:
-    p, nf = st.p, st.nf
-    scheme.density(st, p.x, p.y)  # at x(t), not at the last tentative positions
+def _sample(st, scheme, U, probes) -> tuple[tuple, dict]:
+    """The profile and the time-series row at x(t): what the monitor needs (escaped particles,
+    profile noise) and every installed diagnostic's numbers (sphlab.diagnostics.sampled)."""
+    scheme.density(st, st.p.x, st.p.y)  # at x(t), not at the last tentative positions
     centers, u = st.scene.profile(st)
-    vx, vy, m = p.vx[:nf], p.vy[:nf], p.m[:nf]
-    rho0 = scheme.rho0
-    row = {
-        "t": st.t, "step": st.step,
-        "mean_u": float(np.mean(vx)),
-        "kinetic_energy": float(0.5 * np.sum(m * (vx * vx + vy * vy))),
-        "momentum_x": float(np.sum(m * vx)), "momentum_y": float(np.sum(m * vy)),
-        "angular_momentum": float(np.sum(m * (p.x[:nf] * vy - p.y[:nf] * vx))),
-        "density_error": float(np.mean(np.abs(p.rho[:nf] - rho0)) / rho0),
-        "density_error_max": float(np.max(np.abs(p.rho[:nf] - rho0)) / rho0),
-        "max_speed": float(np.sqrt(np.max(vx * vx + vy * vy))),
-        "escaped": st.scene.escaped(st),
-        "noise": profile_noise(u, U),
-        "psi6": mean_psi6(p.x, p.y, st.period, st.nl.table, st.nl.counts, nf, 1.5 * st.scene.params.dx),
-    }
+    row = {"t": st.t, "step": st.step}
+    for probe in probes:
+        row.update(probe.sample(st, scheme))
+    row.update(escaped=st.scene.escaped(st), noise=profile_noise(u, U))
     return (st.t, centers, u), row
 
 
@@ -121,9 +113,10 @@ def simulate(cfg, progress=None) -> RunResult:
     plugins = assemble(cfg)
     scheme, scene = plugins["scheme"], plugins["scene"]
     plan = _plan(cfg, scene, scheme.dt)
-    res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__})
+    res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__},
+                    probes=diagnostics())
     st, clock = None, _Clock()
-    monitor = StabilityMonitor(cfg.run.monitor, scene.reference_speed())
+    monitor = StabilityMonitor(monitor_params(cfg.run.monitor, scene), scene.reference_speed())
     try:
         st = State.from_plugins(plugins, rng=np.random.default_rng(cfg.seed))
         res.metrics.update(n_particles=int(st.nf), n_wall_particles=int(len(st.p) - st.nf))
@@ -141,7 +134,8 @@ def simulate(cfg, progress=None) -> RunResult:
         "n_steps": int(steps), "t_end": float(st.t if st is not None else 0.0), "dt": scheme.dt,
         "neighbor_rebuilds": st.stats["rebuilds"] if st is not None else 0,
     })
-    _finish(res, scene, plugins["viscosity"].nu, monitor)
+    _finish(res, RunRecord(res.samples, plugins["viscosity"].nu, res.timeseries, st, plugins),
+            monitor)
     res.metrics.update(clock.metrics(nf * steps))  # the whole run, the measures included
     return res
 
@@ -224,17 +218,17 @@ def _advance(cfg, scheme, st, plan, res, clock, monitor, progress) -> None:
 
 
 def _record(st, scheme, res, U) -> dict:
-    sample, row = _sample(st, scheme, U)
+    sample, row = _sample(st, scheme, U, res.probes)
     res.samples.append(sample)
     res.timeseries.append(row)
     return row
 
 
-def _finish(res, scene, nu, monitor) -> None:
+def _finish(res, record, monitor) -> None:
     """The scene's measures, the coupling check, and the run's conservation and order summaries."""
     if res.metrics["status"] != "failed" and len(res.samples) >= 2:
         try:
-            res.metrics.update(_measure(scene, res, nu))
+            res.metrics.update(_measure(record.plugins["scene"], res, record))
         except Exception as exc:
             res.metrics.update(status="failed", status_reason=f"measure: {type(exc).__name__}: {exc}")
             res.traceback = traceback.format_exc()
@@ -246,20 +240,14 @@ def _finish(res, scene, nu, monitor) -> None:
         if why:
             res.metrics.update(status="decoupled", status_reason=why)
     if res.timeseries:
-        ts0, ts1 = res.timeseries[0], res.timeseries[-1]
-        res.metrics.update({
-            "density_error_final": ts1["density_error"],
-            "psi6_initial": ts0["psi6"], "psi6_final": ts1["psi6"],
-            "momentum_x_drift": ts1["momentum_x"] - ts0["momentum_x"],
-            "angular_momentum_rel_drift": (ts1["angular_momentum"] - ts0["angular_momentum"])
-            / (abs(ts0["angular_momentum"]) or 1.0),
-            "noise_final": ts1["noise"],
-        })
+        for probe in res.probes:
+            res.metrics.update(probe.summary(res.timeseries, record.state))
+        res.metrics["noise_final"] = res.timeseries[-1]["noise"]
 
 
-def _measure(scene, res, nu) -> dict:
+def _measure(scene, res, record) -> dict:
     """The scene's metrics as plain numbers; its warnings join the run's own."""
-    out = dict(scene.measure(res.samples, nu))
+    out = dict(scene.measure(record))
     warnings = res.metrics.get("warnings", []) + list(out.pop("warnings", []))
     out = {k: (float(v) if isinstance(v, (float, np.floating, int, np.integer))
                and not isinstance(v, bool) else v) for k, v in out.items()}

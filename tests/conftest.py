@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 from pydantic import Field
 
-from sphlab import config, registry
+from sphlab import registry
 from sphlab.kernels.m4 import M4Kernel
 from sphlab.registry import Params, Plugin, Registry
 
@@ -149,12 +149,10 @@ def use_registries(monkeypatch):
     """Install a given plugin set: ``use_registries({family: [classes]})``."""
 
     def install(plugins):
-        config.config_model.cache_clear()
         monkeypatch.setattr(registry, "_REGISTRIES", make_registries(plugins))
         return registry._REGISTRIES
 
-    yield install
-    config.config_model.cache_clear()  # the next user sees the real registries again
+    yield install  # monkeypatch restores the real registries, and the schema follows them
 
 
 @pytest.fixture

@@ -10,6 +10,7 @@ from scipy.special import erfc
 
 from sphlab.diagnostics.fits import momentum_flux_nu
 from sphlab.monitor import MonitorParams, StabilityMonitor
+from sphlab.scenes.base import RunRecord
 from sphlab.scenes.rayleigh import Rayleigh, RayleighParams
 from sphlab.scenes.taylor_green import TaylorGreen, TaylorGreenParams
 
@@ -66,7 +67,7 @@ def test_momentum_flux_halves_tell_a_viscosity_that_varies_across_the_layer():
 
 def measure(samples, nu=0.15, **params):
     scene = Rayleigh(RayleighParams(**params))
-    return scene.measure(samples, nu)
+    return scene.measure(RunRecord(samples, nu))
 
 
 def test_every_rayleigh_estimator_reads_an_exact_profile_as_nu():
@@ -140,10 +141,10 @@ def tg_samples(nu, L=50.0, times=np.arange(0.0, 251.0, 5.0), early=1.0):
 
 def test_taylor_green_decay_rate_reads_nu_and_the_early_loss():
     scene = TaylorGreen(TaylorGreenParams())
-    m = scene.measure(tg_samples(0.5), 0.5)
+    m = scene.measure(RunRecord(tg_samples(0.5), 0.5))
     assert m["nu_eff_ratio"] == pytest.approx(1.0, rel=1e-6)
     assert m["amplitude_loss_early"] == pytest.approx(0.0, abs=1e-9)
-    lossy = scene.measure(tg_samples(0.5, early=0.7), 0.5)
+    lossy = scene.measure(RunRecord(tg_samples(0.5, early=0.7), 0.5))
     assert lossy["amplitude_loss_early"] == pytest.approx(0.3, rel=1e-6)
     assert lossy["amplitude_intercept"] == pytest.approx(0.7, rel=1e-6)
     assert lossy["nu_eff_ratio"] == pytest.approx(1.0, rel=1e-6)  # the rate is unchanged
@@ -154,10 +155,10 @@ def test_taylor_green_early_loss_between_samples():
     is read between the samples around it, and is the same as with a sample on it."""
     scene = TaylorGreen(TaylorGreenParams())
     times = np.arange(0.0, 251.0, 4.995)
-    lossy = scene.measure(tg_samples(0.5, times=times, early=0.7), 0.5)
+    lossy = scene.measure(RunRecord(tg_samples(0.5, times=times, early=0.7), 0.5))
     assert lossy["amplitude_loss_early"] == pytest.approx(0.3, rel=1e-6)
     assert not any("amplitude_loss_early" in w for w in lossy["warnings"])
-    short = scene.measure(tg_samples(0.5, times=np.arange(0.0, 40.0, 4.995)), 0.5)
+    short = scene.measure(RunRecord(tg_samples(0.5, times=np.arange(0.0, 40.0, 4.995)), 0.5))
     assert "amplitude_loss_early" not in short
     assert any("no amplitude_loss_early" in w for w in short["warnings"])
 
@@ -187,12 +188,12 @@ def test_annulus_warns_when_the_profile_gains_or_loses_angular_momentum():
     u0 = 26.0 / r
     times = np.arange(0.0, 1001.0, 100.0)
     exact = [(t, r, diffuse_annulus(r, u0, 0.01, t, 26.0, 40.0)) for t in times]
-    m = scene.measure(exact, 0.0)
+    m = scene.measure(RunRecord(exact, 0.0))
     assert abs(m["profile_angular_momentum_drift"]) < 1e-3
     assert m["warnings"] == []
     assert m["nu_num"] == pytest.approx(0.01, rel=0.05)
     torqued = [(t, r, u * (1 - 0.03 * t / 1000.0)) for t, r, u in exact]
-    m = scene.measure(torqued, 0.0)
+    m = scene.measure(RunRecord(torqued, 0.0))
     assert m["profile_angular_momentum_drift"] == pytest.approx(-0.03, abs=2e-3)
     assert "absorbs a torque" in m["warnings"][0]
 
@@ -207,9 +208,9 @@ def test_a_noisy_channel_profile_gives_no_numerical_viscosity():
     rng = np.random.default_rng(0)
     times = np.arange(0.0, 2401.0, 240.0)
     clean = [(t, y, channel(y, u0, 0.05, t, 0.0, 37.68)) for t in times]
-    m = scene.measure(clean, 0.0)
+    m = scene.measure(RunRecord(clean, 0.0))
     assert m["nu_num"] == pytest.approx(0.05, rel=0.02) and "nu_num_flag" not in m
     noisy = [(t, y, u + (rng.normal(0, 0.08, y.size) if t > 0 else 0)) for t, y, u in clean]
-    m = scene.measure(noisy, 0.0)
+    m = scene.measure(RunRecord(noisy, 0.0))
     assert m["nu_num"] is None and m["nu_num_flag"] == "not diffusive"
     assert any("not diffusive" in w for w in m["warnings"])

@@ -56,7 +56,7 @@ class NaNRayleigh(Rayleigh):
 class MeasureRaisingRayleigh(Rayleigh):
     name = "measure_raising_test"
 
-    def measure(self, samples, nu):
+    def measure(self, run):
         raise ZeroDivisionError("planted measure fault")
 
 

@@ -49,6 +49,7 @@ def state(x, y, vx, vy, theta=None, nf=None, kind=None, noslip=None, scene=None)
     if kind is not None:
         p.kind[:], p.noslip[:] = kind, noslip
     period = np.zeros(2)
+    scene = scene or SimpleNamespace(reference_speed=lambda: 1.0)  # U = 1, as in every scene
     return SimpleNamespace(p=p, nf=n if nf is None else nf, kernel=KERNEL, scene=scene,
                            period=period, nl=build(x, y, np.zeros(2), period, KERNEL.radius))
 
@@ -339,3 +340,19 @@ def test_axis_mod_pi():
     got = axis_mod_pi(t)
     assert np.all((got > -math.pi / 2 - 1e-15) & (got <= math.pi / 2 + 1e-15))
     assert axis_error(got, t).max() < 1e-12
+
+
+@pytest.mark.parametrize("cls", [VelocityOrientation, MeanFlowOrientation])
+def test_rest_speed_follows_a_decaying_flow_when_asked(cls):
+    """A uniform flow along y at 0.05 U: below rest_speed 0.1 in units of U the axes rest (at
+    0, along x); in units of the current rms speed the same flow is fast, and they follow it."""
+    rng = np.random.default_rng(0)
+    g = np.arange(10) + 0.5
+    X, Y = np.meshgrid(g, g, indexing="ij")
+    x, y = X.ravel() + rng.uniform(-0.1, 0.1, 100), Y.ravel() + rng.uniform(-0.1, 0.1, 100)
+    slow = 0.05 * np.ones(100)
+    for of, expect in (("reference", 0.0), ("current", 0.5 * np.pi)):
+        st = state(x, y, 0.0 * slow, slow)
+        st.p.m[:] = 1.0
+        strategy(cls, rest_speed_of=of, max_turn_deg=None).update(st)
+        assert np.allclose(np.abs(np.sin(st.p.theta - expect)), 0.0, atol=1e-9), of

@@ -111,16 +111,13 @@ def faulty_worker(config_dict, run_dir):
 
     if "broken_rayleigh" not in registry.registries()["scene"].entries:
         registry._REGISTRIES = _with_broken_scenes()
-        config.config_model.cache_clear()
     return execute(config_dict, run_dir)
 
 
 @pytest.fixture
 def broken_scenes(monkeypatch):
-    config.config_model.cache_clear()
     monkeypatch.setattr(registry, "_REGISTRIES", _with_broken_scenes())
     yield
-    config.config_model.cache_clear()
 
 
 def test_a_raising_run_and_a_dying_worker_are_recorded_failed_and_the_study_goes_on(

@@ -21,6 +21,13 @@ def _state(config, overrides=()):
     return plugins["scheme"], st
 
 
+def _bottom(st) -> slice:
+    """The Rayleigh plate's particles, from the scene's public wall groups."""
+    (wall,) = [w for w in st.scene.walls if w.name == "bottom"]
+    assert wall.noslip and np.all(st.p.noslip[wall.index] == 1)
+    return wall.index
+
+
 def _linear_shear(no_slip, h=1.0, plate=0.0, s=0.05):
     """A perfect lattice (no jitter) with u = plate + s y above the bottom plate moving at
     ``plate``: the viscous accelerations, and the bottom wall rows' velocities as seen by them."""
@@ -29,7 +36,9 @@ def _linear_shear(no_slip, h=1.0, plate=0.0, s=0.05):
         f"scene.u_wall={plate if plate else 1.0}", f"wall_model.no_slip={no_slip}"])
     p, nf = st.p, st.nf
     p.vx[:nf] = plate + s * p.y[:nf]
-    p.vx[nf:nf + st.scene._n_bottom] = plate
+    st.scene.set_walls(st, 0.0, 1.0)  # the plate moves (at u_wall = plate)
+    assert np.all(p.vx[_bottom(st)] == (plate if plate else 1.0))
+    p.vx[_bottom(st)] = plate
     ax, ay = np.zeros(nf), np.zeros(nf)
     scheme.viscous(st, ax, ay)
     vx, _ = st.wall_model.viscous_velocities(st)
@@ -59,7 +68,7 @@ def test_ghost_velocities_continue_a_linear_shear_through_the_wall(h):
 
 def test_ghosts_of_a_moving_plate_reflect_about_its_velocity():
     st, ax, vx = _linear_shear("adami", plate=0.7, s=0.0)
-    bottom = slice(st.nf, st.nf + st.scene._n_bottom)
+    bottom = _bottom(st)
     assert np.allclose(vx[bottom], 0.7)  # the fluid moves with the plate: ghosts are the plate's
     assert np.abs(ax).max() < 1e-12
 

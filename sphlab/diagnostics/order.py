@@ -13,6 +13,7 @@ import numba as nb
 import numpy as np
 
 from ..space import min_image
+from .sampled import Diagnostic
 
 
 @nb.njit(cache=True, parallel=True)
@@ -66,3 +67,18 @@ def mean_psi6(x, y, period, table, counts, n_fluid: int, cutoff: float) -> float
     """Mean of :func:`psi6` over the fluid particles that have at least one bond."""
     p = psi6(x, y, period, table, counts, n_fluid, cutoff)
     return float(np.nanmean(p)) if np.isfinite(p).any() else float("nan")
+
+
+class Order(Diagnostic):
+    """|psi_6| of the fluid at every sample, within 1.5 spacings (the first shell)."""
+
+    name = "order"
+    description = "bond-orientational order |psi_6| of the fluid (crystallisation)"
+
+    def sample(self, st, scheme) -> dict:
+        p = st.p
+        return {"psi6": mean_psi6(p.x, p.y, st.period, st.nl.table, st.nl.counts, st.nf,
+                                  1.5 * st.scene.params.dx)}
+
+    def summary(self, rows, st) -> dict:
+        return {"psi6_initial": rows[0]["psi6"], "psi6_final": rows[-1]["psi6"]}

@@ -10,9 +10,15 @@ from ..registry import Params, Plugin
 from .symmetrization import PAIRS
 
 
+# The smoothing lengths, in initial particle spacings, that sphlab accepts: below ~0.5 a kernel
+# of support 2h no longer reaches the next particle; above ~4 it holds hundreds of neighbours.
+H_PER_DX = (0.5, 4.0)
+
+
 class KernelParams(Params):
-    # Smoothing length h in units of the initial particle spacing (the paper: h = spacing = 1).
-    h: float = Field(1.0, gt=0, description="smoothing length (the particle spacing is 1)")
+    # Smoothing length h: a length in the scene's units, like scene.dx (the paper: h = dx = 1);
+    # h / scene.dx is the number of particle spacings, checked against H_PER_DX.
+    h: float = Field(1.0, gt=0, description="smoothing length (a length, like scene.dx)")
 
 
 class Kernel(Plugin):
@@ -28,6 +34,18 @@ class Kernel(Plugin):
     sigma: ClassVar[float] = 1.0
     shape = None  # staticmethod(numba dispatcher): q -> w(q)
     dshape = None  # numba dispatcher: q -> dw/dq
+
+    def check(self, plugins: dict) -> list[str]:
+        """h in particle spacings within :data:`H_PER_DX` (h is a length, not a multiple of dx)."""
+        dx = getattr(getattr(plugins.get("scene"), "params", None), "dx", None)
+        if not dx:
+            return []
+        ratio, (lo, hi) = self.params.h / dx, H_PER_DX
+        if lo <= ratio <= hi:
+            return []
+        return [f"kernel.h: {self.params.h:g} is {ratio:.3g} particle spacings (scene.dx = {dx:g}); "
+                f"h is a length in the scene's units like dx, and must be {lo:g} to {hi:g} "
+                f"spacings: set kernel.h between {lo * dx:g} and {hi * dx:g}"]
 
     def pair_functions(self):
         """The compiled (pair W, pair grad W) the engine binds for this kernel: an anisotropic

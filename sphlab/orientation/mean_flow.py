@@ -25,7 +25,7 @@ from ..kernels.m4 import m4_shape
 from ..particles import velocity_partner_rho
 from ..space import min_image
 from . import Orientation
-from .velocity import RestParams, TurnLimited, set_axis
+from .velocity import RestSpeedParams, TurnLimited, set_axis
 
 
 @nb.njit(cache=True, parallel=True)
@@ -51,10 +51,11 @@ def mean_flow_axes(x, y, vx, vy, m, rho, kind, noslip, table, counts, period, nf
         set_axis(theta, a, ux * ux - uy * uy, 2.0 * ux * uy, eps2, use_prev, angle0, max_turn)
 
 
-class MeanFlowParams(RestParams):
+class MeanFlowParams(RestSpeedParams):
     # As for ``velocity``: mean speeds below ~0.1 U count as rest (at 0.05 the Rayleigh fluid at
     # rest, f = 0.6, keeps a self-sustained velocity noise of ~0.03 U; at 0.1 it stays < 0.001 U).
-    rest_speed: float = Field(0.1, gt=0, description="mean speed (in U) below which the axis rests")
+    rest_speed: float = Field(0.1, gt=0, description="mean speed below which the axis rests (in "
+                                                     "units of rest_speed_of)")
 
 
 class MeanFlowOrientation(TurnLimited, Orientation):
@@ -77,4 +78,4 @@ class MeanFlowOrientation(TurnLimited, Orientation):
         mean_flow_axes(p.x, p.y, p.vx, p.vy, p.m, p.rho, p.kind, p.noslip,
                        state.nl.table, state.nl.counts, state.period, state.nf,
                        k.support * k.params.h,
-                       prm.rest_speed ** 2, *prm.rest(), p.theta)
+                       prm.rest_speed2(state), *prm.rest(), p.theta)

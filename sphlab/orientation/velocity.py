@@ -21,7 +21,10 @@ from __future__ import annotations
 
 import math
 
+from typing import Literal
+
 import numba as nb
+import numpy as np
 from pydantic import Field
 
 from ..registry import Params
@@ -91,11 +94,30 @@ class TurnLimited:
             self.params = limited
 
 
-class VelocityParams(RestParams):
+class RestSpeedParams(RestParams):
+    # Speeds below rest_speed count as rest, in units of the scene's reference speed U
+    # ("reference") or of the fluid's rms speed now ("current": in a decaying flow the axes
+    # keep following the flow as it slows, where a fixed fraction of U would freeze them).
+    rest_speed: float = Field(0.1, gt=0, description="speed below which the axis rests")
+    rest_speed_of: Literal["reference", "current"] = Field(
+        "reference", description="rest_speed in units of: reference (U) or current (rms speed)")
+
+    def rest_speed2(self, state) -> float:
+        """The squared speed below which an axis rests, for the state as it is now."""
+        if self.rest_speed_of == "reference":
+            unit = state.scene.reference_speed()
+        else:
+            vx, vy = state.p.vx[: state.nf], state.p.vy[: state.nf]
+            unit = math.sqrt(float(np.mean(vx * vx + vy * vy))) if state.nf else 0.0
+        return (self.rest_speed * unit) ** 2
+
+
+class VelocityParams(RestSpeedParams):
     # Speeds below ~0.1 U count as rest: above the corrector's velocity noise once elliptic axes
     # follow it (~0.03 U in the Rayleigh run at f = 0.6), which at 0.01 or 0.05 keeps turning
     # the axes of the fluid at rest and feeds itself through the density.
-    rest_speed: float = Field(0.1, gt=0, description="speed (in U) below which the axis rests")
+    rest_speed: float = Field(0.1, gt=0, description="speed below which the axis rests (in "
+                                                     "units of rest_speed_of)")
 
 
 class VelocityOrientation(TurnLimited, Orientation):
@@ -114,4 +136,4 @@ class VelocityOrientation(TurnLimited, Orientation):
 
     def update(self, state) -> None:
         p, prm = state.p, self.params
-        velocity_axes(p.vx, p.vy, p.theta, state.nf, prm.rest_speed ** 2, *prm.rest())
+        velocity_axes(p.vx, p.vy, p.theta, state.nf, prm.rest_speed2(state), *prm.rest())

@@ -17,7 +17,7 @@ from ..diagnostics import diffusion
 from ..diagnostics.profiles import azimuthal_velocity, bin_edges, bin_profile
 from ..particles import WALL, Particles
 from ..space import Domain
-from .base import Scene, SceneParams
+from .base import Scene, SceneParams, Wall
 
 
 # A drift of the profile's angular momentum beyond this is no longer round-off of the binning.
@@ -108,8 +108,11 @@ class Annulus(Scene):
         p = Particles.concat(fluid, walls)
         p.m[:] = prm.dx * dr
         p.rho[:] = 1.0
+        nf, ni = fluid.x.size, ix.size
+        self.walls = (Wall("inner", slice(nf, nf + ni), False),
+                      Wall("outer", slice(nf + ni, len(p)), False))
         R = prm.r_out + (rows + 1) * dr
-        return p, fluid.x.size, Domain((-R, -R), (R, R), (False, False))
+        return p, nf, Domain((-R, -R), (R, R), (False, False))
 
     def initial_velocity(self, p, nf):
         x, y = p.x[:nf], p.y[:nf]
@@ -146,7 +149,8 @@ class Annulus(Scene):
         r, half = np.hypot(st.p.x[: st.nf], st.p.y[: st.nf]), 0.5 * self._dr()[1]
         return int(np.count_nonzero((r < self.params.r_in - half) | (r > self.params.r_out + half)))
 
-    def measure(self, samples, nu):
+    def measure(self, run):
+        samples, nu = run.samples, run.nu
         prm = self.params
         r = samples[0][1]
         u_init = prm.circulation / r

@@ -1,13 +1,59 @@
-"""The scene contract and the lattice helpers the scenes share."""
+"""The scene contract and the lattice helpers the scenes share.
+
+A scene is what a run simulates: it builds the particles (fluid first, then the walls, as
+:class:`Wall` groups), sets the fluid's velocity at t = 0, moves its walls, may add terms to the
+predictor, bins the profile it is measured by, and turns a finished run (:class:`RunRecord`)
+into metrics. docs/plugins.md walks through writing one.
+"""
 
 from __future__ import annotations
 
-from typing import ClassVar
+from dataclasses import dataclass, field
+from typing import Any, Callable, ClassVar
 
 import numpy as np
 from pydantic import Field
 
 from ..registry import Params, Plugin
+
+
+@dataclass(frozen=True)
+class Wall:
+    """One wall of a scene: which wall particles form it and how it moves.
+
+    ``index`` is a slice of the particle arrays (wall particles follow the fluid); the
+    particles' unit normals (``p.nx``, ``p.ny``, pointing into the fluid) and no-slip flags
+    (``p.noslip``, equal to ``noslip``) are set by :meth:`Scene.build`. ``velocity(t0, t1)``
+    gives the wall's velocity (vx, vy) over the step from t0 to t1: the wall particles carry it
+    and move by it; None: the wall stays at rest.
+    """
+
+    name: str
+    index: slice
+    noslip: bool
+    velocity: Callable[[float, float], tuple[float, float]] | None = None
+
+
+@dataclass
+class RunRecord:
+    """What a finished run hands to :meth:`Scene.measure`.
+
+    ``samples``: [(t, bin centres, binned velocity), ...] from t = 0 on (the scene's
+    :meth:`Scene.profile` at every sample); ``nu``: the viscosity operator's nu; ``timeseries``: one dict per sample (the run's
+    diagnostics: t, kinetic energy, momenta, density error, ...); ``state``: the final State
+    (particles, neighbour list, kernel tensors); ``plugins``: family -> the run's plugin
+    instances, with their resolved parameters (``plugins["scheme"].dt``, ...).
+    """
+
+    samples: list
+    nu: float = 0.0  # the kinematic viscosity of the run's viscosity operator (0: inviscid)
+    timeseries: list = field(default_factory=list)
+    state: Any = None
+    plugins: dict = field(default_factory=dict)
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.array([s[0] for s in self.samples])
 
 
 class SceneParams(Params):
@@ -27,16 +73,27 @@ class Scene(Plugin):
     profile_coord: ClassVar[str] = "y"
     # The paper's figure this scene's profile plot corresponds to.
     paper_figure: ClassVar[str] = ""
+    # The stability monitor's bounds for this scene's flow (run.monitor keys, e.g. a profile
+    # that is noisier by nature: {"max_noise": 0.1}); a bound the config sets wins.
+    monitor_defaults: ClassVar[dict] = {}
+    # The walls, set by build (fluid particles come first, walls after, grouped by wall).
+    walls: tuple = ()
 
     def build(self, kernel, rng: np.random.Generator):
-        """(particles with fluid first, number of fluid particles, domain)."""
+        """(particles with fluid first, number of fluid particles, domain); sets
+        :attr:`walls`, one :class:`Wall` per wall, whose slices cover the wall particles."""
         raise NotImplementedError
 
     def initial_velocity(self, p, nf: int) -> None:
         """Set the fluid's velocity at t = 0 (after the relaxation)."""
 
-    def set_walls(self, st, t: float) -> None:
-        """Wall particle velocities for the step that ends at time t (default: walls at rest)."""
+    def set_walls(self, st, t0: float, t1: float) -> None:
+        """The wall particles' velocities for the step from t0 to t1: each :class:`Wall`'s
+        ``velocity(t0, t1)`` (walls without one stay at rest)."""
+        p = st.p
+        for wall in self.walls:
+            if wall.velocity is not None:
+                p.vx[wall.index], p.vy[wall.index] = wall.velocity(t0, t1)
 
     def predictor(self, st, vx, vy, dt: float) -> None:
         """Scene-level predictor terms, added to the fluid's v^(0) in place (default: none)."""
@@ -61,8 +118,10 @@ class Scene(Plugin):
         """Number of fluid particles that left the fluid region through a wall."""
         return 0
 
-    def measure(self, samples: list, nu: float) -> dict:
-        """Scene metrics from the sampled profiles [(t, centres, u), ...] at t = 0 and after."""
+    def measure(self, run: RunRecord) -> dict:
+        """Scene metrics of a finished run (its samples, time series, final state and plugins).
+        A key ``warnings`` (a list of strings) joins the run's warnings; a metric the run
+        cannot give is left out, with a ``<metric>_flag`` saying why (docs/plugins.md)."""
         return {}
 
     def lattice_spacing(self) -> tuple[float, float]:

@@ -13,7 +13,7 @@ from pydantic import Field
 from ..diagnostics.profiles import bin_edges, bin_profile
 from ..particles import WALL, Particles
 from ..space import Domain
-from .base import Scene, SceneParams, periodic_length_problems, square_lattice
+from .base import Scene, SceneParams, Wall, periodic_length_problems, square_lattice
 
 
 class ChannelParams(SceneParams):
@@ -28,6 +28,7 @@ class ChannelScene(Scene):
     Params = ChannelParams
     bottom_noslip: bool = False
     top_noslip: bool = False
+    bottom_velocity = None  # the bottom wall's velocity(t0, t1), a method; None: at rest
 
     def _grid(self):
         prm = self.params
@@ -66,9 +67,11 @@ class ChannelScene(Scene):
         p = Particles.concat(fluid, walls)
         p.m[:] = dx * dy
         p.rho[:] = 1.0
-        self._n_bottom = nb
+        nf, n = fluid.x.size, len(p)
+        self.walls = (Wall("bottom", slice(nf, nf + nb), self.bottom_noslip, self.bottom_velocity),
+                      Wall("top", slice(nf + nb, n), self.top_noslip))
         domain = Domain((0.0, -rows * dy), (L, H + rows * dy), (True, False))
-        return p, fluid.x.size, domain
+        return p, nf, domain
 
     def streamline_angle(self, x, y):
         """The channels' flows run along x."""

@@ -44,7 +44,8 @@ class ParabolicChannel(ChannelScene):
         p.vx[:nf] = self.u0(p.y[:nf])
         p.vy[:nf] = 0.0
 
-    def measure(self, samples, nu):
+    def measure(self, run):
+        samples, nu = run.samples, run.nu
         y = samples[0][1]
         u_init = self.u0(y)
         times = np.array([s[0] for s in samples[1:]])

@@ -65,11 +65,12 @@ class Rayleigh(ChannelScene):
     def reference_speed(self) -> float:
         return self.params.u_wall
 
-    def set_walls(self, st, t):
-        nf, nb = st.nf, self._n_bottom
-        st.p.vx[nf:nf + nb] = self.params.u_wall if t > 0 else 0.0
+    def bottom_velocity(self, t0, t1):
+        """The plate: at rest until t = 0, then at u_wall along x (Stokes' first problem)."""
+        return (self.params.u_wall if t1 > 0 else 0.0), 0.0
 
-    def measure(self, samples, nu):
+    def measure(self, run):
+        samples, nu = run.samples, run.nu
         prm = self.params
         if nu <= 0:
             return {"warnings": ["no effective viscosity: the fluid is inviscid (viscosity.nu = 0)"]}

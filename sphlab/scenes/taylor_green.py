@@ -133,7 +133,8 @@ class TaylorGreen(Scene):
         w = (when - t[i]) / (t[j] - t[i])
         return float(np.exp((1.0 - w) * np.log(amp[i]) + w * np.log(amp[j])))
 
-    def measure(self, samples, nu):
+    def measure(self, run):
+        samples, nu = run.samples, run.nu
         prm = self.params
         L, U = prm.length, prm.u0
         t = np.array([s[0] for s in samples])

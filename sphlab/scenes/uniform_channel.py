@@ -32,7 +32,8 @@ class UniformChannel(ChannelScene):
         p.vx[:nf] = self.params.u0
         p.vy[:nf] = 0.0
 
-    def measure(self, samples, nu):
+    def measure(self, run):
+        samples, nu = run.samples, run.nu
         (_, _, u0), (_, _, u1) = samples[0], samples[-1]
         U = self.params.u0
         return {

@@ -39,10 +39,10 @@ class Scheme(Plugin):
 
     @staticmethod
     def set_walls(state, t_next: float, at_rest: bool) -> None:
-        """The wall particles' velocities for a step to ``t_next``: the scene's (the Rayleigh
-        plate starts), or zero in the relaxation at rest."""
+        """The wall particles' velocities for the step from ``state.t`` to ``t_next``: the
+        scene's (the Rayleigh plate starts), or zero in the relaxation at rest."""
         if at_rest:
             state.p.vx[state.nf:] = 0.0
             state.p.vy[state.nf:] = 0.0
         else:
-            state.scene.set_walls(state, t_next)
+            state.scene.set_walls(state, state.t, t_next)
