@@ -60,8 +60,8 @@ def test_plugins_lists_it_with_its_distribution():
     (i,) = [n for n, line in enumerate(kernels) if line.split()[:1] == ["wendland_c2"]]
     assert "Wendland C2" in kernels[i]
     assert kernels[i + 1].strip() == ORIGIN
-    assert kernels[i + 2].split() == ["h:", "float", "=", "1.0", "smoothing", "length", "(the",
-                                      "particle", "spacing", "is", "1)"]
+    assert kernels[i + 2].split() == ["h:", "float", "=", "1.0", "smoothing", "length", "(a",
+                                      "length,", "like", "scene.dx)"]
     rc, out, _ = cli("plugins", "--json")
     entry = json.loads(out)["kernel"]["wendland_c2"]
     assert entry["origin"] == ORIGIN[len("from "):]

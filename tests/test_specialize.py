@@ -1,0 +1,115 @@
+"""Compiled plugin parameters: one specialised copy of the loops, and one compiled function in
+numba's disk cache, serve every value of a plugin's parameters; a fresh process loads it from
+the cache instead of compiling; and another package's template gets the same bindings."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sphlab.specialize import passes_for, plugin_functions
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# Two values of the partial-slip wall's parameter through one State each; what numba did.
+PROBE = """
+import json, numpy as np
+from sphlab.config import load_config
+from sphlab.run import assemble
+from sphlab.state import State
+from tests.test_testing import PartialSlipParams, PartialSlipWall
+
+out = {"dv": []}
+for keep in (0.2, 0.8):
+    plugins = assemble(load_config("configs/rayleigh.yaml", ["scene.length=6", "scene.height=6"]))
+    plugins["wall_model"] = PartialSlipWall(PartialSlipParams(keep=keep))
+    st = State.from_plugins(plugins)
+    scheme = plugins["scheme"]
+    scheme.prepare(st)
+    scheme.density(st, st.p.x, st.p.y)
+    dv = np.zeros((2, st.nf))
+    scheme.correct(st, st.p.x, st.p.y, 1.0, dv[0], dv[1])
+    out["dv"].append(float(np.abs(dv[0]).sum()))
+    out.setdefault("modules", []).append(st.passes.__name__)
+fn = st.passes.pressure_pass
+out["signatures"] = len(fn.signatures)
+out["hits"] = sum(fn.stats.cache_hits.values())
+out["misses"] = sum(fn.stats.cache_misses.values())
+print(json.dumps(out))
+"""
+
+
+def _probe(cache: Path) -> dict:
+    env = {**os.environ, "SPHLAB_CACHE_DIR": str(cache)}
+    env.pop("NUMBA_CACHE_DIR", None)
+    proc = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True,
+                          cwd=ROOT, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_one_compiled_loop_serves_every_parameter_value_and_the_disk_cache_hits(tmp_path):
+    cold = _probe(tmp_path)
+    # both values ran the same module and the same compiled function, with different results
+    assert cold["modules"][0] == cold["modules"][1]
+    assert cold["signatures"] == 1
+    assert cold["dv"][0] != cold["dv"][1]
+    assert cold["misses"] >= 1  # a fresh cache compiles
+    copies = list((tmp_path / "specialized").glob("passes_*.py"))
+    assert len(copies) == 1, copies
+    warm = _probe(tmp_path)
+    assert warm["hits"] >= 1 and warm["misses"] == 0  # a new process loads, never compiles
+    assert warm["dv"] == cold["dv"]
+
+
+TEMPLATE = '''
+import numba as nb
+
+# --- plugin bindings
+# --- end of plugin bindings
+
+
+@nb.njit(cache=True)
+def projected_sum(cx, cy, nx, ny, prm):
+    """Another package's loop over the wall model it is given."""
+    sx = 0.0
+    sy = 0.0
+    for i in range(cx.size):
+        px, py = project(cx[i], cy[i], nx[i], ny[i], prm)
+        sx += px
+        sy += py
+    return sx, sy
+'''
+
+
+def test_another_package_can_ship_a_template(tmp_path, monkeypatch):
+    """passes_for binds the run's plugin functions into any template with the marked block."""
+    from sphlab.registry import registry
+
+    monkeypatch.setenv("SPHLAB_CACHE_DIR", str(tmp_path / "cache"))
+    template = tmp_path / "my_loops.py"
+    template.write_text(TEMPLATE)
+    fns = plugin_functions(registry("kernel").get("m4")(), registry("wall_model").get("normal_only")(),
+                           registry("viscosity").get("morris")())
+    loops = passes_for(template, **fns)
+    c = np.array([[1.0, 2.0], [3.0, -1.0]])
+    n = np.array([[0.0, 1.0], [1.0, 0.0]])
+    assert loops.projected_sum(c[:, 0], c[:, 1], n[:, 0], n[:, 1], ()) == (3.0, 2.0)
+    assert passes_for(template, **fns) is loops  # one module per binding
+    bad = tmp_path / "no_block.py"
+    bad.write_text("x = 1\n")
+    with pytest.raises(Exception, match="no '# --- plugin bindings'"):
+        passes_for(bad, **fns)
+
+
+def test_a_plugin_function_that_is_not_compiled_is_refused():
+    from sphlab.errors import PluginError
+
+    with pytest.raises(PluginError, match="not numba-compiled"):
+        passes_for(project=lambda cx, cy, nx, ny, prm: (cx, cy))
