@@ -1,8 +1,8 @@
 """The domain: a box, periodic or open per axis, as a pair of tiny compiled functions.
 
 ``period[k] > 0`` makes axis k periodic with that length; ``period[k] == 0`` leaves it open.
-Everything that needs a pair displacement calls :func:`displacement`; everything that moves
-particles calls :func:`wrap` afterwards.
+The engine's pair loops take every pair displacement from :func:`displacement` (the minimum
+image per axis, :func:`min_image`); everything that moves particles calls :func:`wrap` afterwards.
 """
 
 from __future__ import annotations

@@ -48,7 +48,7 @@ class DHParams(Params):
     # Target density; null: the summation density of the scene's ideal lattice.
     rho0: float | None = Field(None, gt=0, description="target density; null: lattice value")
     # rho0 is lowered by this fraction: a small background pressure that keeps strong
-    # corrections quiet (method.md, pitfalls).
+    # corrections quiet (docs/method.md, "Pitfalls").
     background: float = Field(0.0, ge=0, lt=0.5, description="fraction by which rho0 is lowered")
     # Steps of homogenisation at rest before t = 0, from the jittered lattice.
     relax_steps: int = Field(100, ge=0, description="relaxation steps before t = 0")

@@ -41,7 +41,7 @@ import numba as nb
 import numpy as np
 
 from sphlab.particles import velocity_partner_rho
-from sphlab.space import min_image
+from sphlab.space import displacement
 
 if __name__ == "sphlab.schemes.passes":
     raise ImportError("sphlab/schemes/passes.py is the template of the engine's loops, with no "
@@ -70,8 +70,7 @@ def pair_geometry(kern, a, b, x, y, period):
     """r_ab = r_a - r_b under the minimum image, and grad_a W_ab (antisymmetric in a, b for
     either symmetrisation, ``sym_grad``): (rx, ry, gx, gy)."""
     iso, sdet, g00, g01, g10, g11 = kern
-    rx = min_image(x[a] - x[b], period[0])
-    ry = min_image(y[a] - y[b], period[1])
+    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
     gx, gy = sym_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
                       g00[b], g01[b], g10[b], g11[b])
     return rx, ry, gx, gy
@@ -92,8 +91,7 @@ def density_range(w0, kern, rows, x, y, period, m, lo, hi, rho):
         s = m[a] * sdet[a] * w0
         for k in range(counts[a]):
             b = table[a, k]
-            rx = min_image(x[a] - x[b], period[0])
-            ry = min_image(y[a] - y[b], period[1])
+            rx, ry = displacement(x[a], y[a], x[b], y[b], period)
             s += m[b] * pair_w(kern, a, b, rx, ry)
         rho[a] = s
 
@@ -234,8 +232,7 @@ def ghost_velocity_pass(kern, rows, x, y, period, vx, vy, nf, n, gvx, gvy):
         sv = 0.0
         for k in range(first[w]):
             b = table[w, k]
-            rx = min_image(x[w] - x[b], period[0])
-            ry = min_image(y[w] - y[b], period[1])
+            rx, ry = displacement(x[w], y[w], x[b], y[b], period)
             ww = pair_w(kern, w, b, rx, ry)
             sw += ww
             su += ww * vx[b]
@@ -252,8 +249,7 @@ def tentative_move(x, y, vx, vy, dt, xs, ys, ref_x, ref_y, period, nf, shift2):
     for a in range(nf):
         xs[a] = x[a] + dt * vx[a]
         ys[a] = y[a] + dt * vy[a]
-        dx = min_image(xs[a] - ref_x[a], period[0])
-        dy = min_image(ys[a] - ref_y[a], period[1])
+        dx, dy = displacement(xs[a], ys[a], ref_x[a], ref_y[a], period)
         shift2 = max(shift2, dx * dx + dy * dy)
     return shift2
 
@@ -279,8 +275,7 @@ def corrector_iterations(w0, kern, rows, ref, x, y, period, props, ctl, wprm, vx
     ref_x, ref_y, rebuild_shift = ref
     walls2 = 0.0  # the walls' tentative positions do not change within a step: their shift, once
     for a in range(nf, x.size):
-        dx = min_image(xs[a] - ref_x[a], period[0])
-        dy = min_image(ys[a] - ref_y[a], period[1])
+        dx, dy = displacement(xs[a], ys[a], ref_x[a], ref_y[a], period)
         walls2 = max(walls2, dx * dx + dy * dy)
     nd = x.size if wall_own else nf
     for it in range(n_iter):
