@@ -1,0 +1,129 @@
+"""The scene contract a plugin author writes against (docs/plugins.md): public wall groups,
+wall velocity laws over a step, measure() given the whole run, scene-level monitor bounds,
+kernel.h as a length, and per-sample diagnostics as plugins."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sphlab.config import load_config
+from sphlab.diagnostics import sampled
+from sphlab.diagnostics.sampled import Diagnostic
+from sphlab.errors import UserError
+from sphlab.registry import Registry, registries
+from sphlab.run import assemble, simulate
+from sphlab.scenes.rayleigh import Rayleigh
+from sphlab.state import State
+
+SMALL = ["scene.length=6", "scene.height=8", "run.snapshots=0", "run.figures=false",
+         "scheme.relax_steps=2", "run.t_end=1", "run.sample_every=0.25"]
+CONFIGS = ["configs/rayleigh.yaml", "configs/uniform_channel.yaml",
+           "configs/parabolic_channel.yaml", "configs/annulus.yaml", "configs/taylor_green.yaml"]
+
+
+@pytest.mark.parametrize("config", CONFIGS)
+def test_every_scene_names_its_walls_and_they_cover_the_wall_particles(config):
+    overrides = {"configs/annulus.yaml": ["scene.r_in=6", "scene.r_out=12", "scene.circulation=6"],
+                 "configs/taylor_green.yaml": ["scene.length=8"]}.get(config, ["scene.length=6"])
+    st = State.from_plugins(assemble(load_config(config, overrides)))
+    p, nf, n = st.p, st.nf, len(st.p)
+    covered = np.zeros(n, int)
+    for wall in st.scene.walls:
+        covered[wall.index] += 1
+        assert np.all(p.kind[wall.index] == 1), wall.name
+        assert np.all(p.noslip[wall.index] == int(wall.noslip)), wall.name
+        assert np.allclose(np.hypot(p.nx[wall.index], p.ny[wall.index]), 1.0), wall.name
+    assert np.all(covered[:nf] == 0) and np.all(covered[nf:] == 1)  # each wall particle once
+    names = [w.name for w in st.scene.walls]
+    assert len(names) == len(set(names))
+
+
+def test_the_rayleigh_plate_moves_from_the_first_step_and_only_the_plate():
+    st = State.from_plugins(assemble(load_config("configs/rayleigh.yaml", SMALL)))
+    bottom, top = st.scene.walls
+    st.scene.set_walls(st, -0.25, 0.0)
+    assert np.all(st.p.vx[st.nf:] == 0.0)
+    st.scene.set_walls(st, 0.0, 0.25)
+    assert np.all(st.p.vx[bottom.index] == 1.0) and np.all(st.p.vx[top.index] == 0.0)
+    assert np.all(st.p.vy[st.nf:] == 0.0)
+
+
+class RecordingRayleigh(Rayleigh):
+    """Measures what the run hands to measure(): the scheme's dt, the time series, the state."""
+
+    name = "recording_rayleigh_test"
+    monitor_defaults = {"max_noise": 1e-12}  # any profile is noisier: unstable at once
+
+    def measure(self, run):
+        return {"seen_dt": run.plugins["scheme"].dt, "seen_rows": len(run.timeseries),
+                "seen_nf": run.state.nf, "seen_nu": run.nu,
+                "seen_last_t": float(run.times[-1])}
+
+
+@pytest.fixture
+def recording(use_registries):
+    real = registries()
+    use_registries({fam: [e.cls for e in reg.entries.values()]
+                    + ([RecordingRayleigh] if fam == "scene" else [])
+                    for fam, reg in real.items()})
+
+
+@pytest.mark.usefixtures("recording")
+def test_a_scene_bound_applies_unless_the_config_sets_its_own():
+    cfg = load_config("configs/rayleigh.yaml", [*SMALL, "scene.name=recording_rayleigh_test"])
+    res = simulate(cfg)
+    assert res.metrics["status"] == "unstable" and "profile noise" in res.metrics["status_reason"]
+    res = simulate(load_config("configs/rayleigh.yaml", [
+        *SMALL, "scene.name=recording_rayleigh_test", "run.monitor.max_noise=1.0"]))
+    assert res.metrics["status"] == "ok", res.metrics["status_reason"]
+    # and measure() saw the whole run: its plugins, its time series and its final state
+    m = res.metrics
+    assert m["seen_dt"] == 0.25 and m["seen_nu"] == 0.15
+    assert m["seen_rows"] == 5 and m["seen_last_t"] == pytest.approx(1.0)
+    assert m["seen_nf"] == m["n_particles"]
+
+
+@pytest.mark.parametrize("h, dx, ok", [(1.0, 1.0, True), (1.3, 0.5, True), (0.2, 1.0, False),
+                                       (5.0, 1.0, False), (0.2, 0.5, False)])
+def test_kernel_h_is_a_length_checked_against_the_spacing(h, dx, ok):
+    cfg = load_config("configs/rayleigh.yaml", [f"kernel.h={h}", f"scene.dx={dx}",
+                                                "scene.length=20"])
+    if ok:
+        assemble(cfg)
+        return
+    with pytest.raises(UserError) as exc:
+        assemble(cfg)
+    (line,) = [p for p in exc.value.problems if p.startswith("kernel.h")]
+    assert f"is {h / dx:.3g} particle spacings (scene.dx = {dx:g})" in line
+
+
+class Enstrophy(Diagnostic):
+    """A third party's per-sample number: the sum of squared velocity differences, a stand-in
+    for any new diagnostic."""
+
+    name = "velocity_spread_test"
+
+    def sample(self, st, scheme):
+        vx = st.p.vx[: st.nf]
+        return {"velocity_spread": float(vx.max() - vx.min())}
+
+    def summary(self, rows, st):
+        return {"velocity_spread_final": rows[-1]["velocity_spread"]}
+
+
+def test_a_new_diagnostic_is_a_plugin_and_needs_no_edit_of_the_run(monkeypatch):
+    reg = sampled.diagnostics  # the installed ones, plus ours
+    installed = [type(d) for d in reg()]
+    fake = Registry("diagnostic", sampled.GROUP)
+    for cls in [*installed, Enstrophy]:
+        fake.add(cls, "tests")
+    monkeypatch.setattr(sampled, "_DIAGNOSTICS", fake)
+    res = simulate(load_config("configs/rayleigh.yaml", SMALL))
+    assert res.metrics["status"] == "ok"
+    spreads = [row["velocity_spread"] for row in res.timeseries]
+    assert spreads[0] == 0.0 and spreads[-1] > 0.1  # at rest at t = 0; then dragged by the plate
+    assert res.metrics["velocity_spread_final"] == spreads[-1]
+    # sphlab's own diagnostics are plugins too, and still there
+    assert {"conservation", "order"} <= {d.name for d in installed}
+    assert "psi6_final" in res.metrics and "kinetic_energy" in res.timeseries[-1]
