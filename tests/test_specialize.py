@@ -113,3 +113,50 @@ def test_a_plugin_function_that_is_not_compiled_is_refused():
 
     with pytest.raises(PluginError, match="not numba-compiled"):
         passes_for(project=lambda cx, cy, nx, ny, prm: (cx, cy))
+
+
+def test_every_pass_writes_every_row_with_any_number_of_threads():
+    """The passes read their inputs from tuples and write to separate arrays (numba may lose
+    writes through arrays unpacked from a tuple in a parallel loop, numba issue 5872): every
+    output row is written, and one thread and two give the same bits."""
+    import numba
+
+    from sphlab.config import load_config
+    from sphlab.run import assemble
+    from sphlab.state import State
+
+    plugins = assemble(load_config(ROOT / "configs/rayleigh_elliptic.yaml",
+                                   ["scene.length=8", "scene.height=8"]))
+    st = State.from_plugins(plugins, rng=np.random.default_rng(4))
+    st.p.theta[:] = np.random.default_rng(5).uniform(0, np.pi, len(st.p))
+    st.update_tensor(force=True)
+    st.p.vx[:] = np.random.default_rng(6).normal(0, 0.1, len(st.p))
+    p, nf, n, P = st.p, st.nf, len(st.p), st.passes
+
+    def outputs():
+        rho, pt = np.full(n, np.nan), np.zeros(n)
+        out = {k: np.full(nf, np.nan) for k in ("px", "py", "vx", "vy", "drho")}
+        ghost = np.full(n, np.nan), np.full(n, np.nan)
+        P.density_pass(st.kernel.shape(0.0), st.kern, st.nl.rows, p.x, p.y, st.period, p.m, n, rho)
+        P.homogenisation_pressure(rho, 1.0, pt, n)
+        P.pressure_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, pt, nf, 1.0, True,
+                        st.wall_prm, out["px"], out["py"])
+        P.viscosity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.vx, p.vy, rho, nf,
+                         True, st.visc_prm, out["vx"], out["vy"])
+        P.continuity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.vx, p.vy, rho, nf,
+                          0.1, 0.01, st.wall_prm, out["drho"])
+        P.ghost_velocity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, p.vx, p.vy, nf, n, *ghost)
+        return {"rho": rho, **out, "gvx": ghost[0][nf:], "gvy": ghost[1][nf:]}
+
+    before = numba.get_num_threads()
+    try:
+        numba.set_num_threads(1)
+        one = outputs()
+        numba.set_num_threads(min(2, numba.config.NUMBA_NUM_THREADS))
+        two = outputs()
+    finally:
+        numba.set_num_threads(before)
+    for key, values in one.items():
+        assert np.isfinite(values).all(), f"{key}: rows left unwritten"
+        assert np.array_equal(values, two[key]), f"{key}: threads changed the bits"
+    assert np.abs(one["px"]).max() > 0 and np.abs(one["vx"]).max() > 0  # real sums
