@@ -7,30 +7,21 @@ own tests (which use sphlab.testing.check_kernel). Skipped where it is not insta
 
 from __future__ import annotations
 
-import io
 import json
 import subprocess
 import sys
-from contextlib import redirect_stderr, redirect_stdout
-from importlib import metadata
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import pytest
 import yaml
 from scipy.special import erfc
 
-from sphlab.cli import main
+from tests.example_packages import assert_own_tests_pass, cli, installed
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "sphlab-wendland"
 
-try:
-    DIST = metadata.distribution("sphlab-wendland")
-except metadata.PackageNotFoundError:
-    DIST = None
-pytestmark = pytest.mark.skipif(DIST is None, reason="sphlab-wendland is not installed "
-                                "(pip install -e examples/sphlab-wendland)")
+DIST, pytestmark = installed("sphlab-wendland")
 
 ORIGIN = ("from sphlab-wendland 0.1.0 (entry point wendland_c2 = "
           "sphlab_wendland:WendlandC2Kernel)")
@@ -44,13 +35,6 @@ RAYLEIGH = {
     "viscosity": {"name": "morris", "nu": 0.15},
     "run": {"t_end": 10.0, "sample_every": 5.0, "snapshots": 0, "figures": False},
 }
-
-
-def cli(*argv) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        rc = main([str(a) for a in argv])
-    return rc, out.getvalue(), err.getvalue()
 
 
 def test_plugins_lists_it_with_its_distribution():
@@ -100,10 +84,7 @@ def test_a_run_uses_it_from_yaml(tmp_path):
 
 def test_its_own_tests_pass():
     """The package's tests (sphlab.testing.check_kernel among them), as its author runs them."""
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                           "tests"], capture_output=True, text=True, cwd=EXAMPLE, timeout=300)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
-    assert " passed" in proc.stdout
+    assert_own_tests_pass(EXAMPLE, timeout=300)
 
 
 def test_a_study_uses_it_from_yaml(tmp_path):

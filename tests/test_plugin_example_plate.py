@@ -6,34 +6,16 @@ installed (`pip install -e examples/sphlab-plate`; .ci/run installs every exampl
 
 from __future__ import annotations
 
-import io
 import json
-import subprocess
-import sys
-from contextlib import redirect_stderr, redirect_stdout
-from importlib import metadata
 from pathlib import Path
 
 import pandas as pd
-import pytest
 
-from sphlab.cli import main
+from tests.example_packages import assert_own_tests_pass, cli, installed
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "sphlab-plate"
 
-try:
-    DIST = metadata.distribution("sphlab-plate")
-except metadata.PackageNotFoundError:
-    DIST = None
-pytestmark = pytest.mark.skipif(DIST is None, reason="sphlab-plate is not installed "
-                                "(pip install -e examples/sphlab-plate)")
-
-
-def cli(*argv) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with redirect_stdout(out), redirect_stderr(err):
-        rc = main([str(a) for a in argv])
-    return rc, out.getvalue(), err.getvalue()
+DIST, pytestmark = installed("sphlab-plate")
 
 
 def test_plugins_lists_the_wall_model_with_its_parameter():
@@ -50,10 +32,7 @@ def test_plugins_lists_the_wall_model_with_its_parameter():
 def test_its_own_tests_pass():
     """The package's tests (sphlab.testing.check_wall_model, the exact solution), as its
     author runs them."""
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                           "tests"], capture_output=True, text=True, cwd=EXAMPLE, timeout=600)
-    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
-    assert " passed" in proc.stdout
+    assert_own_tests_pass(EXAMPLE)
 
 
 def test_its_study_runs_from_yaml(tmp_path):

@@ -23,7 +23,7 @@ import json, numpy as np
 from sphlab.config import load_config
 from sphlab.run import assemble
 from sphlab.state import State
-from tests.test_testing import PartialSlipParams, PartialSlipWall
+from sphlab_plate.walls import PartialSlipParams, PartialSlipWall
 
 out = {"dv": []}
 for keep in (0.2, 0.8):
@@ -55,6 +55,8 @@ def _probe(cache: Path) -> dict:
 
 
 def test_one_compiled_loop_serves_every_parameter_value_and_the_disk_cache_hits(tmp_path):
+    pytest.importorskip("sphlab_plate", reason="the wall model with a parameter: "
+                        "pip install -e examples/sphlab-plate")
     cold = _probe(tmp_path)
     # both values ran the same module and the same compiled function, with different results
     assert cold["modules"][0] == cold["modules"][1]

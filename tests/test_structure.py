@@ -10,7 +10,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "sphlab"
 TEMPLATES = {"sphlab.schemes.passes"}  # read as text by sphlab.specialize, never imported

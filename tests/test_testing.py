@@ -19,7 +19,8 @@ from sphlab.kernels.m4 import M4Kernel, m4_dshape, m4_shape
 from sphlab.orientation import Orientation
 from sphlab.registry import Params, registry
 from sphlab.testing import check_kernel, check_orientation, check_wall_model
-from sphlab.walls import WallModel, WallParams
+from sphlab.walls import WallModel
+from sphlab.walls.full import project_full
 
 # ---------------------------------------------------------------------------------------------
 # Every installed plugin passes
@@ -152,29 +153,7 @@ def test_a_kernel_that_jumps_to_zero_at_its_support_is_caught():
 
 
 # ---------------------------------------------------------------------------------------------
-# Wall models: a good one (docs/plugins.md) and broken ones
-
-
-class PartialSlipParams(WallParams):
-    # Fraction of the tangential corrector term kept (0: normal_only, 1: full).
-    keep: float = Field(0.5, ge=0, le=1, description="fraction of the tangential term kept")
-
-
-@nb.njit(cache=True, inline="always")
-def project_partial(cx, cy, nx, ny, prm):
-    keep = prm[0]
-    c = cx * nx + cy * ny
-    return c * nx + keep * (cx - c * nx), c * ny + keep * (cy - c * ny)
-
-
-class PartialSlipWall(WallModel):
-    name = "partial_slip"
-    description = "a fraction of the tangential corrector term (between normal_only and full)"
-    Params = PartialSlipParams
-    project = staticmethod(project_partial)
-
-    def compiled_params(self, plugins):
-        return (self.params.keep,)
+# Wall models: the documented one (docs/plugins.md, examples/sphlab-plate) and broken ones
 
 
 @nb.njit(cache=True)
@@ -222,17 +201,17 @@ def test_a_wall_model_without_the_family_parameters_is_caught():
         stickiness: float = 0.5
 
     wall = type("own_params", (WallModel,), {"name": "own_params", "Params": OwnParams,
-                                             "project": staticmethod(project_partial)})
+                                             "project": staticmethod(project_full)})
     with pytest.raises(AssertionError, match="must derive from sphlab.walls.WallParams"):
         check_wall_model(wall)
 
 
 def test_the_documented_wall_model_passes():
-    check_wall_model(PartialSlipWall)
-    check_wall_model(PartialSlipWall(PartialSlipParams(keep=1.0)))
-    # and it lies between the built-ins: tangential part scaled by keep, normal part kept
-    assert project_partial(1.0, 2.0, 0.0, 1.0, (0.5,)) == (0.5, 2.0)
-    assert project_partial(1.0, 2.0, 0.0, 1.0, (0.25,)) == (0.25, 2.0)
+    """examples/sphlab-plate's partial-slip wall, with its parameter at both ends and between
+    (its own tests check the values; these are the contract's checks)."""
+    walls = pytest.importorskip("sphlab_plate.walls", reason="pip install -e examples/sphlab-plate")
+    for keep in (0.0, 0.3, 1.0):
+        check_wall_model(walls.PartialSlipWall(walls.PartialSlipParams(keep=keep)))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -150,7 +150,7 @@ class Annulus(Scene):
         return int(np.count_nonzero((r < self.params.r_in - half) | (r > self.params.r_out + half)))
 
     def measure(self, run):
-        samples, nu = run.samples, run.nu
+        samples = run.samples
         prm = self.params
         r = samples[0][1]
         u_init = prm.circulation / r

@@ -45,7 +45,7 @@ class ParabolicChannel(ChannelScene):
         p.vy[:nf] = 0.0
 
     def measure(self, run):
-        samples, nu = run.samples, run.nu
+        samples = run.samples
         y = samples[0][1]
         u_init = self.u0(y)
         times = np.array([s[0] for s in samples[1:]])

@@ -33,7 +33,7 @@ class UniformChannel(ChannelScene):
         p.vy[:nf] = 0.0
 
     def measure(self, run):
-        samples, nu = run.samples, run.nu
+        samples = run.samples
         (_, _, u0), (_, _, u1) = samples[0], samples[-1]
         U = self.params.u0
         return {

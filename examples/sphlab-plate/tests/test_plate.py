@@ -1,6 +1,5 @@
 """The example distribution's plugins, against sphlab's contract checks and the exact solution."""
 
-import math
 
 import numpy as np
 import pytest
