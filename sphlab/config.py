@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import copy
 import difflib
+import re
+import reprlib
 from functools import lru_cache
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
@@ -34,6 +36,8 @@ class RunParams(BaseModel):
     snapshots: int = Field(3, ge=0)
     # Draw the run's figures into DIR/figures.
     figures: bool = True
+    # The most particles (fluid and wall) a run may have; null: as many as fit in memory.
+    max_particles: int | None = Field(None, ge=1)
     # Numba threads for the compiled loops (results are bitwise deterministic only with 1).
     threads: int = Field(1, ge=1)
     # The stability monitor's bounds: past any of them a run ends with status 'unstable'.
@@ -85,8 +89,98 @@ def config_model() -> type[BaseModel]:
 # Loading, overrides and defaults
 
 
-def load_yaml(path: str | Path) -> tuple[dict, dict]:
-    """Parse a YAML file into (data, line map). Syntax errors become UserErrors with the place."""
+# Bounds on what a YAML file may expand to. A config or study file is a few hundred values;
+# aliases let a 1 kB file stand for billions of them (an "alias bomb"), which every walk over
+# the data (line maps, validation, messages) would then take hours and gigabytes to visit.
+MAX_NODES = 100_000  # values after aliases are expanded
+MAX_DEPTH = 64  # nesting of mappings and lists (Python's recursion limit is ~1000 frames)
+MAX_INT_DIGITS = 30  # no parameter needs more; int('9' * 5000) raises ValueError
+
+
+_FLOAT_1_2 = re.compile(r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)[eE][-+]?[0-9]+$")
+
+
+class TooLarge(yaml.MarkedYAMLError):
+    """Valid YAML, but past one of the bounds above."""
+
+
+class BoundedLoader(yaml.SafeLoader):
+    """SafeLoader that refuses alias bombs, deep nesting, self-referring aliases and huge
+    integers with a YAML error at the place, and reads ``1e-4`` as a float (YAML 1.2; YAML 1.1
+    makes it a string, which strict validation would then refuse)."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._size: dict[int, int] = {}  # id(node) -> its size with aliases expanded
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            target = self.anchors.get(event.anchor)
+            if target is not None and id(target) not in self._size:
+                raise TooLarge(
+                    None, None, f"alias *{event.anchor} refers to a value that contains it",
+                    event.start_mark)
+            return super().compose_node(parent, index)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise TooLarge(
+                    None, None, f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
+            node = super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+        self._size[id(node)] = size = self._node_size(node)
+        if size > MAX_NODES:
+            raise TooLarge(
+                None, None, f"expands to more than {MAX_NODES} values (aliases repeat their "
+                            f"value each time they are used)", node.start_mark)
+        return node
+
+    def _node_size(self, node) -> int:
+        if isinstance(node, yaml.SequenceNode):
+            return 1 + sum(self._size.get(id(v), 1) for v in node.value)
+        if isinstance(node, yaml.MappingNode):
+            return 1 + sum(self._size.get(id(k), 1) + self._size.get(id(v), 1)
+                           for k, v in node.value)
+        return 1
+
+    def construct_yaml_int(self, node):
+        digits = len(node.value.lstrip("+-").replace("_", ""))
+        if digits > MAX_INT_DIGITS:
+            raise TooLarge(
+                None, None, f"an integer of {digits} digits is too large", node.start_mark)
+        return super().construct_yaml_int(node)
+
+
+BoundedLoader.add_constructor("tag:yaml.org,2002:int", BoundedLoader.construct_yaml_int)
+BoundedLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2, list("-+.0123456789"))
+
+
+def parse_yaml(text: str):
+    """(node, data) of one YAML document through BoundedLoader; raises yaml.YAMLError."""
+    loader = BoundedLoader(text)
+    try:
+        node = loader.get_single_node()
+        data = loader.construct_document(node) if node is not None else None
+    finally:
+        loader.dispose()
+    return node, data
+
+
+def _short(value: Any) -> str:
+    """A value for an error message: never longer than a line, whatever the user gave."""
+    return _REPR.repr(value)
+
+
+_REPR = reprlib.Repr()  # (keyword arguments only from Python 3.12)
+_REPR.maxlevel, _REPR.maxstring, _REPR.maxlong, _REPR.maxother = 2, 60, 40, 60
+_REPR.maxtuple = _REPR.maxlist = _REPR.maxdict = _REPR.maxset = 4
+
+
+def load_yaml_node(path: str | Path) -> tuple[Any, Any]:
+    """Parse a YAML file into (data, node). Every error is a UserError with the place."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -97,8 +191,10 @@ def load_yaml(path: str | Path) -> tuple[dict, dict]:
     except UnicodeDecodeError as exc:  # a binary file, or not UTF-8: not a traceback
         raise UserError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
     try:
-        node = yaml.compose(text)
-        data = yaml.safe_load(text)
+        node, data = parse_yaml(text)
+    except TooLarge as exc:
+        mark = exc.problem_mark
+        raise UserError(f"{path}:{mark.line + 1}:{mark.column + 1}: {exc.problem}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark
         where = f":{mark.line + 1}:{mark.column + 1}" if mark else ""
@@ -110,7 +206,17 @@ def load_yaml(path: str | Path) -> tuple[dict, dict]:
         raise UserError(f"{path}:{line}:{column}: YAML error: character U+{ord(char):04X} "
                         f"is not allowed in YAML") from None
     except yaml.YAMLError as exc:  # any other: one line, never a traceback
-        raise UserError(f"{path}: YAML error: {' '.join(str(exc).split())}") from None
+        raise UserError(f"{path}: YAML error: {' '.join(str(exc).split())[:200]}") from None
+    except (RecursionError, MemoryError) as exc:  # the bounds above should make these unreachable
+        raise UserError(f"{path}: YAML error: too large or too deeply nested "
+                        f"({type(exc).__name__})") from None
+    return data, node
+
+
+def load_yaml(path: str | Path) -> tuple[dict, dict]:
+    """Parse a YAML file into (data, line map). Syntax errors become UserErrors with the place."""
+    path = Path(path)
+    data, node = load_yaml_node(path)
     if data is None:
         data = {}
     if not isinstance(data, dict):
@@ -143,7 +249,7 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     if not sep or not key.strip():
         raise UserError(f"--set {text!r}: expected KEY=VALUE, e.g. --set kernel.f=0.6")
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = parse_yaml(raw)[1] if raw.strip() else None
     except yaml.YAMLError:
         value = raw
     return key.strip().split("."), value
@@ -277,8 +383,9 @@ def _format_error(err: dict, data: dict, source: str, lines: dict) -> str:
         given = err.get("ctx", {}).get("tag", err.get("input"))
         line = lines.get((family, "name"), lines.get((family,)))
         where = f"{source}:{line}" if line else source
-        near = regs[family].nearest(str(given))
-        return f"{where}: {family}.name: unknown {family} {given!r}; registered: {', '.join(near)}"
+        near = regs[family].nearest(_short(given))
+        return (f"{where}: {family}.name: unknown {family} {_short(given)}; "
+                f"registered: {', '.join(near)}")
     if kind == "union_tag_not_found":
         return (f"{where}: {key}: a {key} section needs a 'name'; registered: "
                 f"{', '.join(regs[path[0]].names())}")
@@ -290,7 +397,7 @@ def _format_error(err: dict, data: dict, source: str, lines: dict) -> str:
     if kind == "missing":
         return f"{where}: {key}: required, but missing"
     value = err.get("input")
-    return f"{where}: {key}: {err['msg']} (got {value!r})"
+    return f"{where}: {key}: {err['msg']} (got {_short(value)})"
 
 
 def validate(data: dict, source: str = "<config>", lines: dict | None = None):
@@ -300,7 +407,8 @@ def validate(data: dict, source: str = "<config>", lines: dict | None = None):
         if isinstance(data.get(family), str):
             data[family] = {"name": data[family]}
     try:
-        return config_model().model_validate(data)
+        # strict: a YAML true is not the integer 1, nor 1 the boolean true
+        return config_model().model_validate(data, strict=True)
     except ValidationError as exc:
         problems = [_format_error(e, data, source, lines or {}) for e in exc.errors()]
         raise UserError(list(dict.fromkeys(problems))) from None

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from . import __version__
+from . import __version__, limits
 from .config import to_dict
 from .diagnostics.order import mean_psi6
 from .errors import PluginError, UserError
@@ -66,6 +66,8 @@ def assemble(cfg):
         except Exception as exc:  # a bug in the plugin, not the user's mistake
             raise PluginError(f"{family} {plugin.name!r}: check() raised "
                               f"{type(exc).__name__}: {exc}") from exc
+    if not problems:  # the size guards compute with the plugins: only once they are sound
+        problems.extend(limits.check(cfg, plugins))
     if problems:
         raise UserError(problems)
     return plugins

@@ -17,7 +17,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from ..config import load_yaml
+from ..config import load_yaml, load_yaml_node
 from ..errors import UserError
 
 _KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
@@ -281,10 +281,8 @@ def parse_study(data: dict, source: str = "<study>", lines: dict | None = None) 
 
 def load_study(path: str | Path) -> tuple[Study, dict]:
     """(the validated study, its line map: key path -> line, list items by index)."""
-    import yaml
-
-    data, _ = load_yaml(path)  # syntax errors, duplicate keys: config's messages
-    lines = _list_lines(yaml.compose(Path(path).read_text(encoding="utf-8")))
+    data, _ = load_yaml(path)  # syntax errors, bounds, duplicate keys: config's messages
+    lines = _list_lines(load_yaml_node(path)[1])
     return parse_study(data, str(path), lines), lines
 
 

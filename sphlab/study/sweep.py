@@ -10,6 +10,7 @@ Every run config is validated before anything runs, so a bad sweep value fails f
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -162,8 +163,29 @@ def swept_keys(points: list[Point]) -> list[str]:
     return keys
 
 
-def load(study_path: str | Path, cli_set: list[str] = ()) -> tuple[Study, list[Run]]:
+# The most points a study may have unless the user raises the cap (--max-runs): each is
+# validated before anything runs (a few ms each) and listed in study.json.
+MAX_RUNS = 5000
+
+
+def count_points(study: Study) -> int:
+    """The number of points expand() would make, without making them."""
+    cases = study.cases or [None]
+    return sum(math.prod(len(axis) for axis in _axes(merged(study, case))) for case in cases)
+
+
+def check_count(study: Study, source: str, max_runs: int | None = None) -> int:
+    n, cap = count_points(study), MAX_RUNS if max_runs is None else max_runs
+    if n > cap:
+        raise UserError(f"{source}: the study has {n} runs (cases x axes x seeds), more than "
+                        f"{cap}; pass --max-runs {n} to run it anyway")
+    return n
+
+
+def load(study_path: str | Path, cli_set: list[str] = (),
+         max_runs: int | None = None) -> tuple[Study, list[Run]]:
     from .spec import load_study
 
     study, lines = load_study(study_path)
+    check_count(study, str(study_path), max_runs)
     return study, resolve(expand(study, lines, cli_set), study_path)
