@@ -64,6 +64,7 @@ def _cmd_run(args) -> int:
 
     from .config import load_config, to_dict
     from .run import assemble, run_to_dir
+    from .study.layout import RUN_OUTPUTS
 
     def here(exc):  # problems from the plugins name the key, not the file: add it
         return UserError([p if p.startswith(args.config) else f"{args.config}: {p}"
@@ -75,8 +76,7 @@ def _cmd_run(args) -> int:
     except UserError as exc:
         raise here(exc) from None
     out, config = Path(args.out), to_dict(cfg)
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
+    _check_out(out)
     if out.is_dir() and not args.force:
         _refuse_foreign_results(out, config)
     created = not out.exists()
@@ -86,9 +86,7 @@ def _cmd_run(args) -> int:
         raise UserError(f"--out {out}: cannot create the directory: {exc.strerror}") from None
     # A previous run's files that this run may not rewrite must not pass for its own; only
     # sphlab's own file names, and only in a run directory (it has config.yaml).
-    stale = ("metrics.json", "traceback.txt", "snapshots/snap_[0-9]*.npz",
-             "snapshots/snap_[0-9]*.vtk", "figures/profile_evolution.png")
-    for pattern in stale if (out / "config.yaml").is_file() else ():
+    for pattern in RUN_OUTPUTS if (out / "config.yaml").is_file() else ():
         for old in out.glob(pattern):
             old.unlink()
     try:
@@ -105,6 +103,16 @@ def _cmd_run(args) -> int:
     for warning in metrics.get("warnings", []):  # what this run could not measure
         print(f"warning: {warning}", file=sys.stderr)
     return 0 if metrics.get("status") != "failed" else 1
+
+
+def _check_out(out) -> None:
+    """--out must take a run's files before the run starts, not after it finished (part of
+    _cmd_run); a killed run's temporary files there go now."""
+    from .study.layout import clean_temporaries, probe_writable
+
+    probe_writable(out)
+    if out.is_dir():
+        clean_temporaries(out)
 
 
 def _refuse_foreign_results(out, config: dict) -> None:
@@ -169,6 +177,27 @@ def _cmd_cache(args) -> int:
     return 0
 
 
+def _positive(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{n}: needs at least 1")
+    return n
+
+
+def _add_study_scale_options(s) -> None:
+    """sphlab study's options for big studies and clusters (issue 17)."""
+    s.add_argument("--max-runs", type=_positive, metavar="N",
+                   help="run a study of more than 5000 runs (up to N); the cap stops a typo in "
+                        "a grid from validating for minutes into a huge study.json")
+    s.add_argument("--cluster", metavar="SPEC",
+                   help="with --executor dask: start the cluster this YAML spec describes "
+                        "(local, or slurm/pbs/sge/lsf/htcondor through dask-jobqueue; "
+                        "see docs/cluster.md)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sphlab",
@@ -209,6 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--force", action="store_true",
                    help="run in DIR even if it holds another study's (or a run's) results: "
                         "their runs stay, study.json, results.csv and report.md are replaced")
+    _add_study_scale_options(s)
     s.set_defaults(func=_cmd_study)
 
     s = sub.add_parser("report", help="rebuild a study's report and figures from its results")

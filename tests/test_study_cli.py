@@ -54,4 +54,4 @@ def test_an_out_path_that_is_a_file_is_a_user_error(tmp_path, capsys):
     path = study(tmp_path, "grid: {scheme.dt: [0.1]}\n")
     (tmp_path / "file").write_text("")
     assert main(["study", str(path), "--out", str(tmp_path / "file")]) == 2
-    assert "cannot use as a results directory" in capsys.readouterr().err
+    assert "exists and is not a directory" in capsys.readouterr().err

@@ -7,6 +7,7 @@ the numba loops once, so that the workers (fresh processes) load them from numba
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import signal
 import subprocess
@@ -91,6 +92,10 @@ class DyingRayleigh(Rayleigh):
     description = "a scene that kills its own process (test only)"
 
     def build(self, kernel, rng):
+        # Only in a worker: validation builds every scene too (coarse, for the size estimate:
+        # sphlab.limits), in the study's own process.
+        if multiprocessing.parent_process() is None:
+            return super().build(kernel, rng)
         os.kill(os.getpid(), signal.SIGKILL)
 
 
@@ -146,8 +151,12 @@ def test_a_raising_run_and_a_dying_worker_are_recorded_failed_and_the_study_goes
     assert "boom in build" in (out / "runs" / df.loc["raises", "run_id"] / "traceback.txt").read_text()
     assert df.loc["dies", "status"] == "failed" and "process" in df.loc["dies", "reason"]
     assert not [p for p in (out / "runs").iterdir() if TMP_MARK in p.name]
-    # failed runs are results too: a rerun runs nothing
-    assert run_study(study, out, workers=2, progress=False, target=faulty_worker).already == 7
+    # the reason names the run directory, and says the next start runs it again
+    died = out / "runs" / df.loc["dies", "run_id"]
+    assert str(died) in df.loc["dies", "reason"] and "runs it again" in df.loc["dies", "reason"]
+    # a failed run is a result, but not one whose worker died: a rerun runs that one only
+    again = run_study(study, out, workers=2, progress=False, target=faulty_worker)
+    assert again.already == 6 and again.counts["failed"] == 1
 
 
 def test_a_study_killed_mid_way_loses_nothing_and_duplicates_nothing(tmp_path):

@@ -17,7 +17,9 @@ def study_main(args) -> int:
     try:
         res = run_study(args.study, out=args.out, executor=args.executor, workers=args.workers,
                         scheduler=args.scheduler, cli_set=args.set or [],
-                        progress=not args.no_progress, command=command, force=args.force)
+                        progress=not args.no_progress, command=command, force=args.force,
+                        max_runs=getattr(args, "max_runs", None),
+                        cluster=getattr(args, "cluster", None))
     except KeyboardInterrupt as exc:  # the runner has stopped its workers
         if not getattr(exc, "told", False):  # before or after the runs: nothing to say but this
             print("interrupted", file=sys.stderr)

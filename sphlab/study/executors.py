@@ -24,6 +24,9 @@ import os
 import shutil
 import signal
 import socket
+import threading
+import uuid
+from contextlib import contextmanager
 import sys
 import traceback
 from collections import deque
@@ -38,7 +41,7 @@ import yaml
 from .. import __version__
 from ..errors import UserError
 from ..output import atomic_write
-from .store import TMP_MARK
+from .layout import temp_run_dir, temp_run_dirs
 
 
 @dataclass
@@ -52,9 +55,21 @@ def _summary(metrics: dict) -> dict:
     return {k: metrics.get(k) for k in ("status", "status_reason", "wall_time_s")}
 
 
+# A dask task's stop flag (a file of the results directory): once the study that sent the task
+# has created it (it was interrupted), the task publishes nothing; dask cannot stop a task that
+# runs already, and it would otherwise publish after the study had left. Per worker thread.
+_task = threading.local()
+
+
+def _stopped() -> bool:
+    flag = getattr(_task, "stop_flag", None)
+    return bool(flag) and os.path.exists(flag)
+
+
 def publish(tmp: Path, final: Path) -> bool:
-    """Move a complete run into place; False when another process finished it first."""
-    if (final / "metrics.json").exists():
+    """Move a complete run into place; False when another process finished it first, or when
+    the study that sent this run has stopped (see _task)."""
+    if _stopped() or (final / "metrics.json").exists():
         shutil.rmtree(tmp, ignore_errors=True)
         return False
     if final.exists():  # an interrupted run's leftovers (its metrics.json never written)
@@ -63,17 +78,18 @@ def publish(tmp: Path, final: Path) -> bool:
     return True
 
 
-def temp_dir(final: Path) -> Path:
-    tmp = final.with_name(f".{final.name}{TMP_MARK}{socket.gethostname()}-{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
-    return tmp
+temp_dir = temp_run_dir
 
 
-def write_failure(final: Path, config: dict, reason: str, tb: str = "") -> dict:
-    """A failed run's directory: its config, the reason and the traceback, published atomically."""
+def write_failure(final: Path, config: dict, reason: str, tb: str = "",
+                  retry: bool = False) -> dict:
+    """A failed run's directory: its config, the reason and the traceback, published atomically.
+    ``retry``: the run did not fail by itself (its worker died), so the study's next start runs
+    it again (Store.to_run) instead of taking the failure for its result."""
     tmp = temp_dir(final)
     metrics = {"status": "failed", "status_reason": reason, "sphlab_version": __version__}
+    if retry:
+        metrics["retry"] = True
     atomic_write(tmp / "config.yaml", yaml.safe_dump(config, sort_keys=False))
     if tb:
         atomic_write(tmp / "traceback.txt", tb)
@@ -109,14 +125,15 @@ def execute(config: dict, run_dir: str) -> dict:
 
 def _discard_partial(job: Job) -> None:
     """Remove what a dead worker was writing for ``job`` (never the published run)."""
-    for tmp in job.dir.parent.glob(f".{job.dir.name}{TMP_MARK}*"):
+    for tmp in temp_run_dirs(job.dir):
         shutil.rmtree(tmp, ignore_errors=True)
 
 
 def _record(job: Job, reason: str, tb: str = "", died: bool = False) -> dict:
     if died:
         _discard_partial(job)
-    return _summary(write_failure(job.dir, job.config, reason, tb))
+        reason += f"; the study's next start runs it again (run directory {job.dir})"
+    return _summary(write_failure(job.dir, job.config, reason, tb, retry=died))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -195,6 +212,10 @@ class LocalExecutor:
     def describe(self) -> str:
         return f"local, {self.workers} worker process(es)"
 
+    @contextmanager
+    def session(self, root: Path):
+        yield self
+
     def _pool(self) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(1, mp_context=_context(), initializer=_init_worker,
                                    initargs=(os.getpid(),))
@@ -247,14 +268,35 @@ class LocalExecutor:
 # dask
 
 
+def _dask_task(target, config: dict, run_dir: str, stop_flag: str) -> dict:
+    """A run on a dask worker: ``target`` with this task's stop flag set (see _task)."""
+    _task.stop_flag = stop_flag
+    try:
+        return target(config, run_dir)
+    finally:
+        _task.stop_flag = None
+
+
+def _write_probe(path: str, token: str) -> str:
+    """On a worker: write ``token`` to ``path``; return where this worker runs."""
+    Path(path).write_text(token, encoding="utf-8")
+    return f"{socket.gethostname()}:{os.getcwd()}"
+
+
 class DaskExecutor:
     name = "dask"
     connect_timeout = "10s"  # a scheduler that does not answer in this time is a user error
+    cancel_timeout = 30.0  # s to wait, interrupted, for the scheduler to drop the queued runs
 
-    def __init__(self, scheduler: str | None = None, workers: int | None = None, target=execute):
+    def __init__(self, scheduler: str | None = None, workers: int | None = None, target=execute,
+                 cluster_spec: dict | None = None):
         self.scheduler, self.workers, self.target = scheduler, workers, target
+        self.cluster_spec = cluster_spec
+        self.client = self.root = None
 
     def describe(self) -> str:
+        if self.cluster_spec is not None:
+            return f"dask, a {self.cluster_spec.get('kind', 'local')} cluster from the cluster spec"
         where = self.scheduler or "a LocalCluster on 127.0.0.1"
         return f"dask, scheduler {where}"
 
@@ -268,23 +310,89 @@ class DaskExecutor:
                 return Client(self.scheduler, timeout=self.connect_timeout), None
             except (OSError, TimeoutError, ValueError) as exc:
                 raise UserError(f"cannot reach the dask scheduler at {self.scheduler}: {exc}") from None
+        if self.cluster_spec is not None:
+            from .cluster import start_cluster
+
+            cluster = start_cluster(self.cluster_spec)
+            return Client(cluster, timeout=self.connect_timeout), cluster
         cluster = LocalCluster(n_workers=self.workers or default_workers(), threads_per_worker=1,
                                processes=True, host="127.0.0.1", dashboard_address=None)
         return Client(cluster), cluster
 
-    def run(self, jobs: list[Job], on_done: Callable[[Job, dict], None]) -> None:
-        from distributed import as_completed
-
+    @contextmanager
+    def session(self, root: Path):
+        """Connect, and prove that the workers write where this process reads, before the
+        study writes anything: a task writes a probe file, this process reads it back."""
+        self.root = Path(root).absolute()  # a worker's working directory is not ours
         client, cluster = self._client()
         try:
-            futures = {client.submit(self.target, job.config, str(job.dir), pure=False,
-                                     key=f"sphlab-run-{job.id}"): job for job in jobs}
-            for fut in as_completed(futures):
-                on_done(futures[fut], self._outcome(fut, futures[fut]))
+            self._probe_shared(client)
+            self.client = client
+            yield self
         finally:
+            self.client = None
             client.close()
             if cluster is not None:
                 cluster.close()
+
+    def _probe_shared(self, client) -> None:
+        folder = self.root
+        while not folder.exists() and folder.parent != folder:
+            folder = folder.parent
+        token = uuid.uuid4().hex
+        probe = folder / f".sphlab-dask-probe-{token}"
+        try:
+            where = client.submit(_write_probe, str(probe), token, pure=False).result(
+                timeout=120)
+        except Exception as exc:
+            raise UserError(f"the dask workers cannot write into {folder}: "
+                            f"{type(exc).__name__}: {exc}") from None
+        try:
+            seen = probe.read_text(encoding="utf-8") if probe.exists() else None
+        finally:
+            probe.unlink(missing_ok=True)
+        if seen != token:
+            raise UserError(f"a dask worker ({where}) wrote {probe}, but it is not there as this "
+                            f"machine sees it: the workers need the results directory on a "
+                            f"filesystem they share with this machine")
+
+    def run(self, jobs: list[Job], on_done: Callable[[Job, dict], None]) -> None:
+        from distributed import as_completed
+
+        if self.client is None:  # called without a session (tests, scripts): open one
+            with self.session(jobs[0].dir.parent.parent if jobs else Path.cwd()):
+                return self.run(jobs, on_done)
+        stop_flag = self.root / "runs" / f".stop-{uuid.uuid4().hex}"
+        futures = {}
+        clean = False
+        try:
+            for job in jobs:
+                fut = self.client.submit(_dask_task, self.target, job.config,
+                                         str(job.dir.absolute()), str(stop_flag), pure=False,
+                                         key=f"sphlab-run-{job.id}-{stop_flag.name[6:14]}")
+                futures[fut] = job
+            for fut in as_completed(futures):
+                on_done(futures[fut], self._outcome(fut, futures[fut]))
+            clean = True
+        finally:
+            if not clean:
+                self._stop(stop_flag, futures)
+
+    def _stop(self, stop_flag: Path, futures: dict) -> None:
+        """Interrupted: no task of this study may publish from now on (the flag), and none
+        still queued may start; wait (with the lock held) until the scheduler says so."""
+        from distributed import wait as dask_wait
+
+        stop_flag.parent.mkdir(parents=True, exist_ok=True)
+        stop_flag.write_text("stopped\n", encoding="utf-8")
+        pending = [f for f in futures if not f.done()]
+        if not pending:
+            return
+        try:
+            self.client.cancel(pending, force=True)
+            dask_wait(pending, timeout=self.cancel_timeout)
+        except Exception:  # a scheduler gone away: the flag still keeps the tasks from publishing
+            pass
 
     def _outcome(self, fut, job: Job) -> dict:
         try:
@@ -300,9 +408,13 @@ class DaskExecutor:
         return summary
 
 
-def make_executor(name: str, workers: int | None, scheduler: str | None, target=execute):
+def make_executor(name: str, workers: int | None, scheduler: str | None, target=execute,
+                  cluster_spec: dict | None = None):
     if name == "dask":
-        return DaskExecutor(scheduler, workers, target)
-    if scheduler:
-        raise UserError("--scheduler is for --executor dask")
+        if scheduler and cluster_spec is not None:
+            raise UserError("--scheduler and --cluster: give one (a cluster spec starts its own "
+                            "scheduler)")
+        return DaskExecutor(scheduler, workers, target, cluster_spec)
+    if scheduler or cluster_spec is not None:
+        raise UserError(f"--{'scheduler' if scheduler else 'cluster'} is for --executor dask")
     return LocalExecutor(workers, target)

@@ -14,7 +14,9 @@ from .. import __version__
 from ..errors import UserError
 from ..progress import ProgressBar
 from . import sweep
+from .cluster import load_cluster_spec
 from .executors import Job, execute, make_executor
+from .layout import probe_writable
 from .report import write_report
 from .store import Store
 
@@ -103,7 +105,8 @@ class _Progress:
 
 
 def run_study(study_path, out=None, executor=None, workers=None, scheduler=None, cli_set=(),
-              progress=True, command="", target=None, force=False) -> Outcome:
+              progress=True, command="", target=None, force=False, max_runs=None,
+              cluster=None) -> Outcome:
     """Run what is missing of a study into ``out``; ``target`` replaces the function a worker
     calls per run (tests use it to plant faults in the workers).
 
@@ -118,22 +121,30 @@ def run_study(study_path, out=None, executor=None, workers=None, scheduler=None,
     main module again: a script that calls this needs the ``if __name__ == "__main__":`` guard.
     """
     t0 = time.perf_counter()
-    study, runs = sweep.load(study_path, list(cli_set))
+    study, runs = sweep.load(study_path, list(cli_set), max_runs)
     if workers is not None and workers < 1:
         raise UserError(f"--workers {workers}: needs at least 1")
     out = Path(out) if out else Path("results") / study.name
     store = Store(out)
+    spec = load_cluster_spec(cluster) if cluster else (
+        study.executor.cluster.model_dump(mode="json") if study.executor.cluster else None)
     ex = make_executor(executor or study.executor.name, workers or study.executor.workers,
-                       scheduler or study.executor.scheduler, target or execute)
+                       scheduler or study.executor.scheduler, target or execute, spec)
+    probe_writable(out)
     store.claim(study.name, force)  # before lock(), which would leave a .lock in a foreign directory
-    with _stop_on_signals(), store.lock():
+    # The executor first: a scheduler that cannot be reached, or workers that cannot see the
+    # results directory, are found before anything is written.
+    with ex.session(out), _stop_on_signals(), store.lock():
         store.claim(study.name, force)  # again with the lock: no other study can be writing now
         store.clean_stale()
         manifest = manifest_of(study, study_path, runs, cli_set, command)
         store.write_manifest(manifest)
         unique = {r.id: r for r in runs}
         jobs = [Job(rid, r.config, store.run_dir(rid)) for rid, r in unique.items()
-                if not store.is_complete(rid)]
+                if not store.is_complete(rid) or store.to_retry(rid)]
+        for job in jobs:  # a run whose worker died: its failure is not its result
+            if store.to_retry(job.id):
+                store.discard(job.id)
         print(f"study {study.name}: {len(runs)} points, {len(unique)} runs, "
               f"{len(unique) - len(jobs)} done already, {len(jobs)} to run ({ex.describe()}); "
               f"results in {out}", file=sys.stderr)

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..config import load_yaml, load_yaml_node
 from ..errors import UserError
+from .cluster import ClusterSpec
 
 _KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -189,6 +190,8 @@ class ExecutorSpec(_Strict):
     workers: int | None = Field(None, ge=1)
     # The dask scheduler's address (tcp://host:8786); null starts a LocalCluster on loopback.
     scheduler: str | None = None
+    # A cluster for dask to start (see sphlab.study.cluster and docs/cluster.md); null: none.
+    cluster: ClusterSpec | None = None
 
 
 class Study(Sweep):

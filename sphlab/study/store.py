@@ -22,6 +22,7 @@ import hashlib
 import json
 import os
 import shutil
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -30,8 +31,7 @@ import pandas as pd
 from .. import __version__
 from ..errors import UserError
 from ..output import atomic_write
-
-TMP_MARK = ".tmp-"
+from .layout import TMP_MARK
 
 
 def run_id(config: dict, version: str = __version__) -> str:
@@ -39,6 +39,18 @@ def run_id(config: dict, version: str = __version__) -> str:
     blob = json.dumps({"config": config, "sphlab": version}, sort_keys=True,
                       separators=(",", ":"), allow_nan=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+# An interrupted dask study leaves runs/.stop-<token>, which its tasks still running on the
+# workers read before publishing (executors._stopped); kept this long, then removed.
+STOP_FLAG_DAYS = 7
+
+
+def _age(path: Path) -> float:
+    try:
+        return time.time() - path.stat().st_mtime
+    except OSError:
+        return 0.0
 
 
 def _flat(d: dict, prefix: str = "") -> dict:
@@ -72,6 +84,19 @@ class Store:
 
     def is_complete(self, rid: str) -> bool:
         return (self.run_dir(rid) / "metrics.json").exists()
+
+    def discard(self, rid: str) -> None:
+        """Remove a published run (call with the lock held)."""
+        shutil.rmtree(self.run_dir(rid), ignore_errors=True)
+
+    def to_retry(self, rid: str) -> bool:
+        """A published run that failed because its worker died (not because of its config or
+        code): the study runs it again at its next start."""
+        try:
+            metrics = json.loads((self.run_dir(rid) / "metrics.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return False
+        return isinstance(metrics, dict) and metrics.get("retry") is True
 
     @contextmanager
     def lock(self):
@@ -128,6 +153,8 @@ class Store:
                 if p.name.startswith(".") and TMP_MARK in p.name:
                     shutil.rmtree(p, ignore_errors=True)
                     n += 1
+                elif p.name.startswith(".stop-") and _age(p) > STOP_FLAG_DAYS * 86400:
+                    p.unlink(missing_ok=True)  # no task of that study can be running still
         return n
 
     # -- the study's manifest ------------------------------------------------------------------
