@@ -214,6 +214,7 @@ def _advance(cfg, scheme, st, plan, res, clock, monitor, progress) -> None:
         for k in range(1, plan.n_steps + 1):
             ts = time.perf_counter()
             scheme.step(st)
+            st.t = k * scheme.dt  # not a sum of k dt's: at dt = 0.02, t = 25 would be 24.99999...
             if k <= clock.FIRST:
                 first.append(time.perf_counter() - ts)
             monitor.every_step(st)

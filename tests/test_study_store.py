@@ -22,7 +22,7 @@ from sphlab.config import load_config, to_dict
 from sphlab.study.executors import publish, write_failure
 from sphlab.study.figures import pareto_front
 from sphlab.study.frame import markdown_table
-from sphlab.study.store import Store, lookup, run_id
+from sphlab.study.store import Store, code_versions, lookup, run_id
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,9 +31,12 @@ def config(*overrides):
     return to_dict(load_config(ROOT / "configs/rayleigh.yaml", list(overrides)))
 
 
-def test_run_id_is_sha256_of_canonical_config_and_version():
+def test_run_id_is_sha256_of_canonical_config_version_and_code():
     cfg = config()
-    blob = json.dumps({"config": cfg, "sphlab": __version__}, sort_keys=True, separators=(",", ":"))
+    code = code_versions(cfg)
+    assert set(code) == {"sphlab"} and code["sphlab"].startswith(__version__ + " ")
+    blob = json.dumps({"config": cfg, "sphlab": __version__, "code": code}, sort_keys=True,
+                      separators=(",", ":"))
     assert run_id(cfg) == hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

@@ -14,7 +14,7 @@ study file)::
       job_extra_directives: ["--partition=short"]
 
 ``local`` is distributed.LocalCluster; the batch systems are dask-jobqueue's classes
-(``pip install 'sphlab[cluster]'``). docs/cluster.md has the recipes.
+(``pip install 'sphlab[dask]'``). docs/cluster.md has the recipes.
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ def build_cluster(spec: dict):
         import dask_jobqueue
     except ImportError:
         raise UserError(f"a {spec.kind} cluster needs dask-jobqueue: "
-                        f"pip install 'sphlab[cluster]'") from None
+                        f"pip install 'sphlab[dask]'") from None
     # One thread per worker: a run is single-threaded numba code, and two in one process
     # would share (and fight over) its numba thread pool.
     opts = {"processes": 1, "cores": 1, **spec.options}

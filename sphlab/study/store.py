@@ -2,7 +2,8 @@
 
     DIR/study.json          the study as run: its spec and its points (case, swept values, run id)
     DIR/runs/<id>/          a finished run (sphlab.output's run directory); <id> is the first 16
-                            hex digits of sha256(resolved config, sphlab version)
+                            hex digits of sha256(resolved config, sphlab version, and name,
+                            version and source hash of sphlab and of each plugin's distribution)
     DIR/runs/.<id>.tmp-*    a run being written: renamed to runs/<id> only when complete
     DIR/results.csv         one row per point, rebuilt from the run directories
     DIR/.lock               held while a study runs in DIR
@@ -17,13 +18,18 @@ for a finished one, and a finished one is never run again.
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
+import importlib
 import json
 import os
 import shutil
+import socket
 import time
 from contextlib import contextmanager
+from functools import lru_cache
+from importlib import metadata
 from pathlib import Path
 
 import pandas as pd
@@ -34,11 +40,55 @@ from ..output import atomic_write
 from .layout import TMP_MARK
 
 
-def run_id(config: dict, version: str = __version__) -> str:
-    """sha256 of the resolved config and the sphlab version, as canonical JSON: 16 hex digits."""
-    blob = json.dumps({"config": config, "sphlab": version}, sort_keys=True,
+def run_id(config: dict, version: str = __version__, code: dict | None = None) -> str:
+    """sha256 of the resolved config, the sphlab version and the code that computes the run
+    (``code``: code_versions(config)), as canonical JSON: 16 hex digits."""
+    code = code_versions(config) if code is None else code
+    blob = json.dumps({"config": config, "sphlab": version, "code": code}, sort_keys=True,
                       separators=(",", ":"), allow_nan=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def code_versions(config: dict) -> dict[str, str]:
+    """Distribution -> "version source-hash" of sphlab and of every plugin the config names:
+    a plugin whose code or version changed never reuses the runs of the old one."""
+    from ..registry import FAMILIES, registries
+
+    regs = registries()
+    out = {"sphlab": f"{__version__} {_source_hash('sphlab')}"}
+    for family in FAMILIES:
+        section = config.get(family)
+        name = section.get("name") if isinstance(section, dict) else None
+        entry = regs[family].entries.get(name) if family in regs else None
+        if entry is None:
+            continue
+        top = entry.cls.__module__.partition(".")[0]
+        dist = _distribution(FAMILIES[family], name)
+        out[dist[0] if dist else top] = f"{dist[1] if dist else '?'} {_source_hash(top)}"
+    return out
+
+
+@lru_cache(maxsize=None)
+def _distribution(group: str, name: str) -> tuple[str, str] | None:
+    for ep in metadata.entry_points(group=group):
+        if ep.name == name and ep.dist is not None:
+            return ep.dist.name, ep.dist.version
+    return None
+
+
+@lru_cache(maxsize=None)
+def _source_hash(top: str) -> str:
+    """sha256 of a top-level module's Python sources (a package: every .py under it, by path);
+    once per process, so that a study's runs all see the code it started with."""
+    module = importlib.import_module(top)
+    file = Path(getattr(module, "__file__", None) or "")
+    files = sorted(file.parent.rglob("*.py")) if file.name == "__init__.py" else [file]
+    h = hashlib.sha256()
+    for f in files:
+        if f.is_file():
+            h.update(f.relative_to(file.parent).as_posix().encode() + b"\0")
+            h.update(f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
 
 
 # An interrupted dask study leaves runs/.stop-<token>, which its tasks still running on the
@@ -74,6 +124,10 @@ def lookup(config: dict, key: str):
     return node
 
 
+# The locks this process holds (POSIX record locks are per process: see Store.lock).
+_HELD: set[str] = set()
+
+
 class Store:
     def __init__(self, root):
         self.root = Path(root)
@@ -100,7 +154,18 @@ class Store:
 
     @contextmanager
     def lock(self):
-        """Only one study at a time in a directory: two would run the same runs twice."""
+        """Only one study at a time in a directory: two would run the same runs twice.
+
+        Two locks on DIR/.lock (see "Locking" in docs/architecture.md): flock, which excludes
+        every other open of the file on this host (this process's included), and a POSIX
+        record lock (lockf), which an NFS client takes on the server (NLM, or NFSv4's own
+        locks), so that a study on another host sharing DIR is excluded too. The file names
+        the holder, for the message another study gets.
+        """
+        key = str(self.root.absolute() / ".lock")
+        if key in _HELD:  # never a second open: closing it would release our record lock
+            raise UserError(f"{self.root}: another study is running in this directory "
+                            f"(in this process)")
         try:
             self.root.mkdir(parents=True, exist_ok=True)
             fd = os.open(self.root / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
@@ -110,9 +175,23 @@ class Store:
         try:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                raise UserError(f"{self.root}: another study is running in this directory") from None
-            yield
+                fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError as exc:
+                if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                    raise UserError(f"{self.root}: cannot lock {self.root / '.lock'} "
+                                    f"({exc.strerror}): the filesystem takes no locks (an NFS "
+                                    f"mount with 'nolock'?)") from None
+                holder = os.pread(fd, 200, 0).decode(errors="replace").strip()
+                raise UserError(f"{self.root}: another study is running in this directory"
+                                + (f" ({holder})" if holder else "")) from None
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{socket.gethostname()} pid {os.getpid()}\n".encode(), 0)
+            _HELD.add(key)
+            try:
+                yield
+            finally:
+                _HELD.discard(key)
+                os.ftruncate(fd, 0)
         finally:
             os.close(fd)
 
