@@ -171,7 +171,8 @@ def parse_yaml(text: str):
 
 def _short(value: Any) -> str:
     """A value for an error message: never longer than a line, whatever the user gave."""
-    return _REPR.repr(value)
+    text = _REPR.repr(value)
+    return text if len(text) <= 100 else text[:97] + "..."
 
 
 _REPR = reprlib.Repr()  # (keyword arguments only from Python 3.12)
