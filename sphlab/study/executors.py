@@ -163,6 +163,26 @@ def _init_worker(study_pid: int) -> None:
     # Killing a worker on its own takes SIGKILL, which records its run failed.
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
+    _start_numba_threads()
+
+
+def _start_numba_threads() -> None:
+    """Start numba's thread pool now, and release the named semaphore it takes for that.
+
+    numba guards its start with a multiprocessing RLock whenever the start method contains
+    "fork" (forkserver does), a named semaphore that only this process's exit unlinks; a worker
+    the study kills (it does, interrupted) never exits normally, and the resource tracker warns
+    of a leaked semaphore. Started, numba never takes the lock again.
+    """
+    try:
+        from numba.np.ufunc import parallel
+
+        parallel._launch_threads()
+        if parallel._is_initialized and hasattr(parallel, "_nop"):
+            lock, parallel._backend_init_process_lock = parallel._backend_init_process_lock, parallel._nop()
+            del lock  # its finalizer unlinks the semaphore and tells the resource tracker
+    except Exception:  # another numba: at worst the warning comes back
+        pass
 
 
 def default_workers() -> int:
