@@ -148,6 +148,7 @@ def test_a_signalled_study_stops_at_once_and_resumes_losing_and_repeating_nothin
     # stopped promptly, with the conventional code, a message and no traceback
     assert proc.returncode == 128 + sig, err
     assert "interrupted" in err and "Traceback" not in err, err
+    assert "leaked semaphore" not in err, err  # numba's lock in each killed worker (issue 17)
     assert stopped_in < 10.0, stopped_in
     print(f"{sig.name}: stopped in {stopped_in:.2f} s")
     # the long run was stopped, not waited for, and no process of the study outlives it
