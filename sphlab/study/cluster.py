@@ -83,7 +83,8 @@ def build_cluster(spec: dict):
     try:
         return getattr(dask_jobqueue, JOBQUEUE[spec.kind])(**opts)
     except (TypeError, ValueError) as exc:  # an option the class does not take
-        raise UserError(f"cluster spec: options for {spec.kind}: {exc}") from None
+        first = (str(exc).splitlines() or [""])[0].split(". ")[0]
+        raise UserError(f"cluster spec: options for {spec.kind}: {first[:200]}") from None
 
 
 def start_cluster(spec: dict):

@@ -292,6 +292,8 @@ def _dask_task(target, config: dict, run_dir: str, stop_flag: str) -> dict:
     """A run on a dask worker: ``target`` with this task's stop flag set (see _task)."""
     _task.stop_flag = stop_flag
     try:
+        if _stopped():  # queued when the study stopped, and not cancelled in time
+            return {"status": None, "status_reason": "the study was stopped"}
         return target(config, run_dir)
     finally:
         _task.stop_flag = None
