@@ -139,3 +139,31 @@ def test_a_killed_writers_temporary_files_go_at_the_next_start(tmp_path):
     assert subprocess.run(args, capture_output=True, timeout=300).returncode == 0
     assert not [p for p in planted if p.exists()]
     assert keep.exists() and (out / "metrics.json").exists()
+
+
+# ---------------------------------------------------------------------------------------------
+# the store's lock
+
+
+def test_the_lock_excludes_another_process_names_it_and_dies_with_it(tmp_path):
+    import signal
+
+    from sphlab.errors import UserError
+    from sphlab.study.store import Store
+
+    holder = subprocess.Popen([sys.executable, "-c",
+                               "import sys, time\nfrom sphlab.study.store import Store\n"
+                               f"with Store({str(tmp_path)!r}).lock():\n"
+                               "    print('locked', flush=True); time.sleep(60)\n"],
+                              stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        with pytest.raises(UserError, match=rf"another study is running in this directory "
+                                            rf"\(.* pid {holder.pid}\)"):
+            with Store(tmp_path).lock():
+                pass
+    finally:
+        holder.send_signal(signal.SIGKILL)  # no cleanup: the kernel releases the lock
+        holder.wait()
+    with Store(tmp_path).lock():  # the lock file is still there, and means nothing
+        assert (tmp_path / ".lock").exists()

@@ -156,11 +156,12 @@ class Store:
     def lock(self):
         """Only one study at a time in a directory: two would run the same runs twice.
 
-        Two locks on DIR/.lock (see "Locking" in docs/architecture.md): flock, which excludes
-        every other open of the file on this host (this process's included), and a POSIX
-        record lock (lockf), which an NFS client takes on the server (NLM, or NFSv4's own
-        locks), so that a study on another host sharing DIR is excluded too. The file names
-        the holder, for the message another study gets.
+        A POSIX record lock on DIR/.lock (lockf), which an NFS client takes on the server (NLM,
+        or NFSv4's own locks), so that a study on another host sharing DIR is excluded too; not
+        flock, which some NFS mounts keep on the client, and which Linux emulates over NFS with
+        a record lock of another owner, which would conflict with ours. Record locks do not
+        exclude their own process: _HELD does. The file names the holder, for the message
+        another study gets. docs/architecture.md, "The results directory's lock", says more.
         """
         key = str(self.root.absolute() / ".lock")
         if key in _HELD:  # never a second open: closing it would release our record lock
@@ -174,7 +175,6 @@ class Store:
                             f"{exc.strerror}") from None
         try:
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
                 fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except OSError as exc:
                 if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
