@@ -5,11 +5,15 @@
                             hex digits of sha256(resolved config, sphlab version, and name,
                             version and source hash of sphlab and of each plugin's distribution)
     DIR/runs/.<id>.tmp-*    a run being written: renamed to runs/<id> only when complete
+    DIR/runs/.stop-<token>  an interrupted dask study's stop flag: its tasks still on the workers
+                            publish nothing (executors._stopped); removed after STOP_FLAG_DAYS
     DIR/results.csv         one row per point, rebuilt from the run directories
-    DIR/.lock               held while a study runs in DIR
+    DIR/.lock               record-locked while a study runs in DIR; holds the holder's host, pid
 
 A directory belongs to the study named in its study.json: another study (another name) is
 refused there unless forced, so that two studies' tables never mix (see Store.claim).
+
+Temporary names and the checks that DIR can take the results are in sphlab.study.layout.
 
 A run is complete if and only if runs/<id>/metrics.json exists (it is written last, and the
 directory only gets its name once everything is in it), so an interrupted run is never taken
