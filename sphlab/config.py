@@ -214,8 +214,9 @@ def load_yaml_node(path: str | Path) -> tuple[Any, Any]:
     return data, node
 
 
-def load_yaml(path: str | Path) -> tuple[dict, dict]:
-    """Parse a YAML file into (data, line map). Syntax errors become UserErrors with the place."""
+def load_yaml(path: str | Path, with_node: bool = False) -> tuple:
+    """Parse a YAML file into (data, line map), and its node tree ``with_node``. Syntax errors
+    become UserErrors with the place."""
     path = Path(path)
     data, node = load_yaml_node(path)
     if data is None:
@@ -226,7 +227,7 @@ def load_yaml(path: str | Path) -> tuple[dict, dict]:
     lines = _line_map(node, duplicates=duplicates)
     if duplicates:  # YAML keeps the last silently, which would hide a whole section
         raise UserError([f"{path}:{d}" for d in duplicates])
-    return data, lines
+    return (data, lines, node) if with_node else (data, lines)
 
 
 def _line_map(node, prefix: tuple = (), duplicates: list | None = None) -> dict[tuple, int]:

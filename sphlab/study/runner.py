@@ -17,7 +17,6 @@ from . import sweep
 from .cluster import load_cluster_spec
 from .executors import Job, execute, make_executor
 from .layout import probe_writable
-from .report import write_report
 from .store import Store
 
 
@@ -160,6 +159,8 @@ def run_study(study_path, out=None, executor=None, workers=None, scheduler=None,
             bar.close()
             df = store.write_results(manifest)
             if stopped is None:
+                from .report import write_report  # matplotlib: not before the checks are done
+
                 write_report(store, manifest, df)
             else:
                 done = sum(store.is_complete(rid) for rid in unique)
@@ -176,4 +177,6 @@ def rebuild_report(out) -> Path:
     store = Store(out)
     manifest = store.read_manifest()
     df = store.write_results(manifest)
+    from .report import write_report
+
     return write_report(store, manifest, df)

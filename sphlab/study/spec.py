@@ -17,7 +17,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from ..config import load_yaml, load_yaml_node
+from ..config import load_yaml
 from ..errors import UserError
 from .cluster import ClusterSpec
 
@@ -284,8 +284,8 @@ def parse_study(data: dict, source: str = "<study>", lines: dict | None = None) 
 
 def load_study(path: str | Path) -> tuple[Study, dict]:
     """(the validated study, its line map: key path -> line, list items by index)."""
-    data, _ = load_yaml(path)  # syntax errors, bounds, duplicate keys: config's messages
-    lines = _list_lines(load_yaml_node(path)[1])
+    data, _, node = load_yaml(path, with_node=True)  # syntax, bounds, duplicates: config's messages
+    lines = _list_lines(node)
     return parse_study(data, str(path), lines), lines
 
 
