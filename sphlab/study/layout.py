@@ -35,7 +35,8 @@ def probe_writable(out: Path, flag: str = "--out") -> None:
         target = target.parent
     try:
         if target.exists() and not target.is_dir():
-            what = "exists and is not a directory" if target == out else f"{target} is not a directory"
+            what = "exists and is not a directory" if target == out else \
+                f"cannot create the directory: {target} is not a directory"
             raise UserError(f"{flag} {out}: {what}")
         next(os.scandir(target), None)  # listable (a study and a rerun must see what is there)
         probe = target / f".sphlab-probe-{socket.gethostname()}-{os.getpid()}"
