@@ -226,3 +226,31 @@ def test_a_local_cluster_spec_runs_a_study(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "a local cluster from the cluster spec" in proc.stderr
     assert set(pd.read_csv(tmp_path / "o/results.csv")["status"]) == {"ok"}
+
+
+def _die(config, run_dir):
+    """A task that kills the dask worker process running it (its nanny starts another)."""
+    os._exit(1)
+
+
+def test_a_run_whose_dask_worker_died_is_retried_at_the_next_start(tmp_path):
+    import cloudpickle
+    import dask
+
+    from sphlab.study.runner import run_study
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers cannot import tests
+    study = write_study(tmp_path)
+    out = tmp_path / "out"
+    # dask gives up on a task at once (KilledWorker) instead of after 3 deaths
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        res = run_study(study, out, executor="dask", workers=1, progress=False, target=_die)
+    assert res.counts["failed"] == 1
+    df = pd.read_csv(out / "results.csv")
+    run_dir = out / "runs" / df.loc[0, "run_id"]
+    assert "dask workers running it died" in df.loc[0, "reason"]
+    assert str(run_dir.absolute()) in df.loc[0, "reason"]
+    assert json.loads((run_dir / "metrics.json").read_text())["retry"] is True
+    again = run_study(study, out, executor="dask", workers=1, progress=False)
+    assert again.already == 0 and again.counts["ok"] == 1
+    assert set(pd.read_csv(out / "results.csv")["status"]) == {"ok"}

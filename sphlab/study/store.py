@@ -17,7 +17,8 @@ Temporary names and the checks that DIR can take the results are in sphlab.study
 
 A run is complete if and only if runs/<id>/metrics.json exists (it is written last, and the
 directory only gets its name once everything is in it), so an interrupted run is never taken
-for a finished one, and a finished one is never run again.
+for a finished one, and a finished one is never run again, but for a run that failed because
+its worker died (``retry`` in its metrics.json: see Store.to_retry).
 """
 
 from __future__ import annotations
