@@ -254,3 +254,27 @@ def test_a_run_whose_dask_worker_died_is_retried_at_the_next_start(tmp_path):
     again = run_study(study, out, executor="dask", workers=1, progress=False)
     assert again.already == 0 and again.counts["ok"] == 1
     assert set(pd.read_csv(out / "results.csv")["status"]) == {"ok"}
+
+
+def test_a_scheduler_without_workers_is_reported_before_anything_is_written(tmp_path, monkeypatch,
+                                                                           capsys):
+    from sphlab.cli import main
+    from sphlab.study.executors import DaskExecutor
+
+    file = tmp_path / "scheduler.json"
+    sched = subprocess.Popen([str(BIN / "dask"), "scheduler", "--host", "127.0.0.1", "--port",
+                              "0", "--no-dashboard", "--scheduler-file", str(file)],
+                             cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 60
+        while not file.exists() and time.time() < deadline:
+            time.sleep(0.1)
+        monkeypatch.setattr(DaskExecutor, "probe_timeout", 2.0)
+        out = tmp_path / "out"
+        assert main(["study", str(write_study(tmp_path)), "--executor", "dask", "--scheduler",
+                     json.loads(file.read_text())["address"], "--out", str(out),
+                     "--no-progress"]) == 2
+    finally:
+        _stop(sched)
+    assert "no dask worker ran a task within 2 s" in capsys.readouterr().err
+    assert not out.exists()

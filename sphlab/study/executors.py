@@ -309,6 +309,7 @@ class DaskExecutor:
     name = "dask"
     connect_timeout = "10s"  # a scheduler that does not answer in this time is a user error
     cancel_timeout = 30.0  # s to wait, interrupted, for the scheduler to drop the queued runs
+    probe_timeout = 120.0  # s for a worker to run the shared-filesystem probe (not a batch queue)
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None, target=execute,
                  cluster_spec: dict | None = None):
@@ -363,9 +364,15 @@ class DaskExecutor:
             folder = folder.parent
         token = uuid.uuid4().hex
         probe = folder / f".sphlab-dask-probe-{token}"
+        # A batch system's jobs may wait in its queue for hours: wait for them as long as it takes.
+        batch = (self.cluster_spec or {}).get("kind", "local") != "local"
+        timeout = None if batch else self.probe_timeout
         try:
             where = client.submit(_write_probe, str(probe), token, pure=False).result(
-                timeout=120)
+                timeout=timeout)
+        except TimeoutError:
+            raise UserError(f"no dask worker ran a task within {timeout:g} s: does the "
+                            f"scheduler have workers?") from None
         except Exception as exc:
             raise UserError(f"the dask workers cannot write into {folder}: "
                             f"{type(exc).__name__}: {exc}") from None
