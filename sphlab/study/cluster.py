@@ -89,12 +89,12 @@ def build_cluster(spec: dict):
 
 def start_cluster(spec: dict):
     """Build the cluster and ask for its workers (a batch system: submit the jobs)."""
+    parsed = ClusterSpec.model_validate(spec)
     cluster = build_cluster(spec)
-    jobs = ClusterSpec.model_validate(spec).jobs
-    if ClusterSpec.model_validate(spec).kind == "local":
-        cluster.scale(jobs)
-    else:
-        cluster.scale(jobs=jobs)
+    if parsed.kind == "local":
+        cluster.scale(parsed.jobs)
+    else:  # jobs, not workers: a job may start several (options.processes)
+        cluster.scale(jobs=parsed.jobs)
     return cluster
 
 
