@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from . import __version__
+from . import __version__, limits
 from .config import to_dict
 from .diagnostics.sampled import diagnostics
 from .errors import PluginError, UserError
@@ -68,6 +68,8 @@ def assemble(cfg):
         except Exception as exc:  # a bug in the plugin, not the user's mistake
             raise PluginError(f"{family} {plugin.name!r}: check() raised "
                               f"{type(exc).__name__}: {exc}") from exc
+    if not problems:  # the size guards compute with the plugins: only once they are sound
+        problems.extend(limits.check(cfg, plugins))
     if problems:
         raise UserError(problems)
     return plugins
@@ -202,6 +204,7 @@ def _advance(cfg, scheme, st, plan, res, clock, monitor, progress) -> None:
         for k in range(1, plan.n_steps + 1):
             ts = time.perf_counter()
             scheme.step(st)
+            st.t = k * scheme.dt  # not a sum of k dt's: at dt = 0.02, t = 25 would be 24.99999...
             if k <= clock.FIRST:
                 first.append(time.perf_counter() - ts)
             monitor.every_step(st)

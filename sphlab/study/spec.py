@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..config import load_yaml
 from ..errors import UserError
+from .cluster import ClusterSpec
 
 _KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*$")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
@@ -189,6 +190,8 @@ class ExecutorSpec(_Strict):
     workers: int | None = Field(None, ge=1)
     # The dask scheduler's address (tcp://host:8786); null starts a LocalCluster on loopback.
     scheduler: str | None = None
+    # A cluster for dask to start (see sphlab.study.cluster and docs/cluster.md); null: none.
+    cluster: ClusterSpec | None = None
 
 
 class Study(Sweep):
@@ -281,10 +284,8 @@ def parse_study(data: dict, source: str = "<study>", lines: dict | None = None) 
 
 def load_study(path: str | Path) -> tuple[Study, dict]:
     """(the validated study, its line map: key path -> line, list items by index)."""
-    import yaml
-
-    data, _ = load_yaml(path)  # syntax errors, duplicate keys: config's messages
-    lines = _list_lines(yaml.compose(Path(path).read_text(encoding="utf-8")))
+    data, _, node = load_yaml(path, with_node=True)  # syntax, bounds, duplicates: config's messages
+    lines = _list_lines(node)
     return parse_study(data, str(path), lines), lines
 
 
