@@ -87,7 +87,8 @@ def _cmd_run(args) -> int:
     # A previous run's files that this run may not rewrite must not pass for its own; only
     # sphlab's own file names, and only in a run directory (it has config.yaml).
     stale = ("metrics.json", "traceback.txt", "snapshots/snap_[0-9]*.npz",
-             "snapshots/snap_[0-9]*.vtk", "figures/profile_evolution.png")
+             "snapshots/snap_[0-9]*.vtu", "snapshots/snapshots.pvd",
+             "figures/profile_evolution.png")
     for pattern in stale if (out / "config.yaml").is_file() else ():
         for old in out.glob(pattern):
             old.unlink()

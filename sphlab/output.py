@@ -6,10 +6,12 @@ a directory without metrics.json is an interrupted run, never a finished one.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -17,20 +19,41 @@ import pandas as pd
 import yaml
 
 
-def atomic_write(path: Path, data: str | bytes) -> None:
+_UMASK_LOCK = threading.Lock()
+
+
+def file_mode() -> int:
+    """What open() would give a new file: 0666 less the umask (mkstemp's 0600 would keep
+    colleagues sharing a results directory from reading it)."""
+    with _UMASK_LOCK:  # reading the umask means setting it: no other thread may see the 0
+        mask = os.umask(0)
+        os.umask(mask)
+    return 0o666 & ~mask
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path):
+    """A temporary name next to ``path`` to write to; renamed into place (with the umask's
+    mode) only if the block ends without an exception."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
     try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-            f.flush()
-            os.fsync(f.fileno())
+        yield Path(tmp)
+        os.chmod(tmp, file_mode())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def atomic_write(path: Path, data: str | bytes) -> None:
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        f.write(data.encode() if isinstance(data, str) else data)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def _json_safe(v):
@@ -46,23 +69,59 @@ def profiles_frame(samples, coord: str) -> pd.DataFrame:
     return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(columns=["t", coord, "u"])
 
 
-def write_vtk(path: Path, arrays: dict) -> None:
-    """Legacy-VTK polydata of the particles (ParaView opens it), binary big-endian."""
+# Particle fields that ParaView should see as one vector (z = 0) or one 2x2 tensor (row-major)
+VECTORS = {"velocity": ("vx", "vy"), "normal": ("nx", "ny")}
+TENSORS = {"kernel_tensor": ("g00", "g01", "g10", "g11")}
+
+
+def vtu_fields(arrays: dict) -> dict:
+    """Point data of a snapshot: float64 throughout, integer flags (kind, noslip) as int32."""
+    out, used = {}, {"x", "y"}
+    for name, parts in (VECTORS | TENSORS).items():
+        if all(p in arrays for p in parts):
+            cols = [arrays[p] for p in parts] + ([np.zeros_like(arrays["x"])] if len(parts) == 2
+                                                 else [])
+            out[name] = np.column_stack(cols).astype(np.float64)
+            used.update(parts)
+    for name, a in arrays.items():
+        if name not in used:
+            a = np.asarray(a)
+            out[name] = a.astype(np.int32 if a.dtype.kind in "iub" else np.float64)
+    return out
+
+
+def write_vtu(path: Path, arrays: dict) -> None:
+    """One snapshot as VTU (meshio's writer): a vertex cell per particle."""
+    import meshio
+
     n = arrays["x"].size
-    pts = np.zeros((n, 3), ">f4")
-    pts[:, 0], pts[:, 1] = arrays["x"], arrays["y"]
-    parts = [f"# vtk DataFile Version 3.0\nsphlab particles\nBINARY\nDATASET POLYDATA\n"
-             f"POINTS {n} float\n".encode(), pts.tobytes(), f"\nVERTICES {n} {2 * n}\n".encode()]
-    cells = np.empty((n, 2), ">i4")
-    cells[:, 0], cells[:, 1] = 1, np.arange(n)
-    parts += [cells.tobytes(), f"\nPOINT_DATA {n}\n".encode()]
-    vel = np.zeros((n, 3), ">f4")
-    vel[:, 0], vel[:, 1] = arrays["vx"], arrays["vy"]
-    parts += [b"VECTORS velocity float\n", vel.tobytes(), b"\n"]
-    for name in ("rho", "kind", "theta"):
-        parts += [f"SCALARS {name} float 1\nLOOKUP_TABLE default\n".encode(),
-                  arrays[name].astype(">f4").tobytes(), b"\n"]
-    atomic_write(path, b"".join(parts))
+    points = np.column_stack([arrays["x"], arrays["y"], np.zeros(n)]).astype(np.float64)
+    mesh = meshio.Mesh(points, [("vertex", np.arange(n).reshape(-1, 1))],
+                       point_data=vtu_fields(arrays))
+    with atomic_path(path) as tmp:
+        meshio.write(tmp, mesh, file_format="vtu")
+
+
+def pvd_text(entries: list[tuple[float, str]]) -> str:
+    """A ParaView collection: each file at its simulation time (ParaView shows these times)."""
+    from xml.etree import ElementTree as ET
+
+    root = ET.Element("VTKFile", type="Collection", version="0.1")
+    coll = ET.SubElement(root, "Collection")
+    for t, name in entries:
+        ET.SubElement(coll, "DataSet", timestep=repr(float(t)), part="0", file=name)
+    ET.indent(root)
+    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def write_snapshots(folder: Path, snapshots) -> None:
+    entries = []
+    for k, (t, arrays) in enumerate(snapshots):
+        atomic_write(folder / f"snap_{k:04d}.npz", _npz_bytes(t=t, **arrays))
+        write_vtu(folder / f"snap_{k:04d}.vtu", arrays)
+        entries.append((t, f"snap_{k:04d}.vtu"))
+    if entries:
+        atomic_write(folder / "snapshots.pvd", pvd_text(entries))
 
 
 def write_run(out_dir, cfg: dict, res, figures: bool = True) -> None:
@@ -78,10 +137,7 @@ def write_run(out_dir, cfg: dict, res, figures: bool = True) -> None:
     prof = profiles_frame(res.samples, coord)
     atomic_write(out / "profiles.csv", prof.to_csv(index=False))
     atomic_write(out / "timeseries.csv", pd.DataFrame(res.timeseries).to_csv(index=False))
-    for k, (t, arrays) in enumerate(res.snapshots):
-        buf = _npz_bytes(t=t, **arrays)
-        atomic_write(out / "snapshots" / f"snap_{k:04d}.npz", buf)
-        write_vtk(out / "snapshots" / f"snap_{k:04d}.vtk", arrays)
+    write_snapshots(out / "snapshots", res.snapshots)
     if res.traceback:
         atomic_write(out / "traceback.txt", res.traceback)
     if figures and res.samples:

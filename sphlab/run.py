@@ -86,7 +86,8 @@ def _sample(st, scheme, U, probes) -> tuple[tuple, dict]:
 
 
 def _snapshot(st) -> dict:
-    return {k: v.copy() for k, v in st.p.arrays().items()}
+    g = dict(zip(("g00", "g01", "g10", "g11"), st.g))  # the kernel tensor G of each particle
+    return {k: v.copy() for k, v in (st.p.arrays() | g).items()}
 
 
 @dataclass
