@@ -262,7 +262,8 @@ def run_to_dir(cfg, out_dir, progress: bool = True) -> dict:
     from .output import write_run
     from .progress import ProgressBar
 
-    bar = ProgressBar(f"run {cfg.scene.name}") if progress else None
+    bar = ProgressBar(f"run {cfg.scene.name}", phase="compiling (on a cold cache), building "
+                      "the scene, relaxing") if progress else None
     res = simulate(cfg, bar.update if bar else None)
     if bar:
         bar.close(res.metrics["status"])
