@@ -103,6 +103,8 @@ def _cmd_run(args) -> int:
         "particle_steps_per_s", "nu_eff_ratio", "nu_eff_ratio_fixed_offset", "wall_offset",
         "nu_flux_ratio", "nu_delta_ratio", "nu_num", "velocity_retention",
         "amplitude_loss_early") if k in metrics}, indent=2))
+    print(f"every metric: {out / 'metrics.json'}; what each means: docs/metrics.md",
+          file=sys.stderr)
     for warning in metrics.get("warnings", []):  # what this run could not measure
         print(f"warning: {warning}", file=sys.stderr)
     return 0 if metrics.get("status") != "failed" else 1

@@ -124,13 +124,39 @@ def write_snapshots(folder: Path, snapshots) -> None:
         atomic_write(folder / "snapshots.pvd", pvd_text(entries))
 
 
+def provenance() -> dict:
+    """What made a run: sphlab, the command line, Python, numba and the platform."""
+    import platform
+    import shlex
+    import sys
+
+    import numba
+
+    from . import __version__
+
+    argv = list(sys.argv)
+    if argv and Path(argv[0]).name == "sphlab":
+        argv[0] = "sphlab"
+    return {"sphlab_version": __version__, "command": shlex.join(argv),
+            "python_version": platform.python_version(), "numba_version": numba.__version__,
+            "platform": platform.platform()}
+
+
+def _config_yaml(cfg: dict, prov: dict) -> str:
+    # comments, so that the file still loads as the very config that was run
+    head = "".join(f"# {k}: {v}\n" for k, v in prov.items())
+    return head + yaml.safe_dump(cfg, sort_keys=False)
+
+
 def write_run(out_dir, cfg: dict, res, figures: bool = True) -> None:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     stale = out / "metrics.json"
     if stale.exists():  # a rerun into the same directory must not look finished half-way
         stale.unlink()
-    atomic_write(out / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
+    prov = provenance()
+    res.metrics.update(prov)
+    atomic_write(out / "config.yaml", _config_yaml(cfg, prov))
     from .registry import registry
     scene_cls = registry("scene").get(cfg["scene"]["name"])
     coord = scene_cls.profile_coord

@@ -33,9 +33,10 @@ class Conservation(Diagnostic):
 
     def summary(self, rows, st) -> dict:
         first, last = rows[0], rows[-1]
-        return {
-            "density_error_final": last["density_error"],
-            "momentum_x_drift": last["momentum_x"] - first["momentum_x"],
-            "angular_momentum_rel_drift": (last["angular_momentum"] - first["angular_momentum"])
-            / (abs(first["angular_momentum"]) or 1.0),
-        }
+        out = {"density_error_final": last["density_error"],
+               "momentum_x_drift": last["momentum_x"] - first["momentum_x"]}
+        if first["kinetic_energy"] > 0:  # a flow that starts at rest has no L(0) to compare with
+            l0 = first["angular_momentum"]
+            out["angular_momentum_rel_drift"] = (last["angular_momentum"] - l0) / abs(l0) if l0 \
+                else None
+        return out
