@@ -10,6 +10,7 @@ import json
 import os
 import sys
 
+from . import __version__
 from .errors import PluginError, UserError
 
 
@@ -44,6 +45,9 @@ def _cmd_validate(args) -> int:
 
     problems = []
     for path in args.configs:
+        if _is_study(path):
+            problems.extend(_validate_study(path, args))
+            continue
         try:
             cfg = load_config(path, args.set or [])
             assemble(cfg)  # the plugins against each other, as `sphlab run` checks them
@@ -144,8 +148,85 @@ def _refuse_foreign_results(out, config: dict) -> None:
                     f"({shown + ' differ' if shown else 'config.yaml unreadable'}); {force}")
 
 
+def _is_study(path) -> bool:
+    """A study file names a base or cases, which no run config has (part of _cmd_validate)."""
+    import yaml
+
+    try:
+        data = yaml.safe_load(open(path, encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return False  # load_config says what is wrong with it
+    return isinstance(data, dict) and ("cases" in data or "base" in data)
+
+
+def _validate_study(path, args) -> list[str]:
+    """Every run of the study resolved and checked, as `sphlab study` checks them first."""
+    from .study import sweep
+
+    try:
+        study, runs = sweep.load(path, args.set or [])
+    except UserError as exc:
+        return [p if p.startswith(str(path)) else f"{path}: {p}" for p in exc.problems]
+    if not args.quiet:
+        unique = {r.id for r in runs}
+        print(f"# {path}: a valid study '{study.name}': {len(study.cases) or 1} case(s), "
+              f"{len(runs)} points, {len(unique)} runs (count them against a results "
+              f"directory with 'sphlab study {path} --dry-run')")
+    return []
+
+
+def _study_dry_run(args) -> int:
+    """Validate a study and count its runs against its results directory; writes nothing."""
+    from collections import Counter
+    from pathlib import Path
+
+    from .study import sweep
+    from .study.store import Store
+
+    study, runs = sweep.load(args.study, args.set or [])
+    out = Path(args.out) if args.out else Path("results") / study.name
+    store, unique = Store(out), {r.id: r for r in runs}
+    todo = Counter(r.point.case for rid, r in unique.items() if not store.is_complete(rid))
+    cases = Counter(r.point.case for r in unique.values())
+    print(f"study {study.name}: valid; {len(runs)} points, {len(unique)} runs; in {out}: "
+          f"{len(unique) - sum(todo.values())} done, {sum(todo.values())} would run")
+    for case, n in cases.items():
+        print(f"  {case}: {n} runs, {n - todo[case]} done, {todo[case]} would run")
+    return 0
+
+
+def _cmd_copy(args) -> int:
+    from pathlib import Path
+
+    from . import shipped
+
+    if args.list:
+        for kind in shipped.KINDS:
+            print(f"{kind}: {' '.join(shipped.names(kind))}")
+        return 0
+    for path in shipped.copy_out(args.names, Path(args.to), args.force):
+        print(path)
+    return 0
+
+
+def _resolve_shipped(args) -> None:
+    """Names of shipped configs and studies (`sphlab run rayleigh`) as their installed files."""
+    from . import shipped
+
+    if args.command == "run":
+        args.config = shipped.resolve(args.config, "configs")
+    elif args.command == "study":
+        args.study = shipped.resolve(args.study, "studies")
+    elif args.command == "validate":
+        args.configs = [shipped.resolve(shipped.resolve(c, "configs"), "studies")
+                        for c in args.configs]
+
+
 def _cmd_study(args) -> int:
     from .study.cli import study_main
+
+    if args.dry_run:
+        return _study_dry_run(args)
 
     return study_main(args)
 
@@ -176,6 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sphlab",
         description="Compare SPH schemes: numerical viscosity, stability and cost.")
+    p.add_argument("--version", action="version", version=f"sphlab {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
 
@@ -209,6 +291,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a key of every run's config (repeatable)")
     s.add_argument("--no-progress", action="store_true")
+    s.add_argument("--dry-run", action="store_true",
+                   help="validate every run and count what DIR holds and what would run; "
+                        "write nothing")
     s.add_argument("--force", action="store_true",
                    help="run in DIR even if it holds another study's (or a run's) results: "
                         "their runs stay, study.json, results.csv and report.md are replaced")
@@ -227,12 +312,55 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--clear", action="store_true",
                    help="delete them: the next run compiles afresh (about 10-20 s)")
     s.set_defaults(func=_cmd_cache)
+
+    s = sub.add_parser("copy", help="copy shipped configs and studies out for editing")
+    s.add_argument("names", nargs="*", metavar="NAME",
+                   help="config or study names (default: all of them)")
+    s.add_argument("--to", default=".", metavar="DIR",
+                   help="into DIR/configs and DIR/studies (default: the current directory)")
+    s.add_argument("--list", action="store_true", help="list the shipped names")
+    s.add_argument("--force", action="store_true", help="overwrite files that exist")
+    s.set_defaults(func=_cmd_copy)
+    _describe(sub)
     return p
+
+
+# What each subcommand does, at more length than its one-line help, and an example.
+DESCRIPTIONS = {
+    "plugins": ("List every plugin (kernels, wall models, viscosity, orientations, scenes, "
+                "schemes) with its parameters and defaults.", "sphlab plugins --json | less"),
+    "validate": ("Check run configs (or study files: every run of the study) without running "
+                 "them, and print each config resolved with every default.",
+                 "sphlab validate configs/rayleigh.yaml --set kernel.name=elliptic"),
+    "run": ("Run one config and write config.yaml, metrics.json (explained in docs/metrics.md), "
+            "profiles.csv, timeseries.csv, snapshots/ (ParaView: snapshots.pvd) and figures/ "
+            "into DIR. CONFIG is a path or a shipped name (sphlab copy --list).",
+            "sphlab run rayleigh --out results/rayleigh --set run.t_end=100"),
+    "study": ("Run a sweep of configs in parallel into DIR, resuming what is done, then write "
+              "results.csv, report.md and figures. STUDY is a path or a shipped name.",
+              "sphlab study quick --dry-run\n  sphlab study studies/paper.yaml --workers 2"),
+    "report": ("Rebuild a study's results.csv, report.md and figures from its run directories.",
+               "sphlab report results/quick"),
+    "bench": ("Measure the steps' speed against a C reference implementation.",
+              "sphlab bench --quick"),
+    "cache": ("Show numba's compiled-code caches, or delete them.", "sphlab cache --clear"),
+    "copy": ("Copy shipped configs and studies into DIR/configs and DIR/studies, to edit "
+             "them (a study brings the configs it is based on).",
+             "sphlab copy rayleigh quick --to mywork"),
+}
+
+
+def _describe(sub) -> None:
+    for name, parser in sub.choices.items():
+        text, example = DESCRIPTIONS[name]
+        parser.description, parser.epilog = text, f"example:\n  {example}"
+        parser.formatter_class = argparse.RawDescriptionHelpFormatter
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        _resolve_shipped(args)
         return args.func(args)
     except UserError as exc:
         for line in exc.problems:
