@@ -1,0 +1,175 @@
+"""Every study figure, drawn from the shipped studies' committed results (docs/*/results.csv),
+is readable: no text past the figure's edge, no two texts on top of each other, no legend over
+a data point, no legend label twice. The geometry is matplotlib's own (window extents after a
+draw), independent of how the figures place things.
+
+The profile figures need each run's profiles.csv, which docs/ does not keep: they are drawn
+from synthetic profiles (erfc, parabola, free vortex) for every run of each table, so that
+they have the studies' shapes and numbers of series.
+"""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from matplotlib.collections import PathCollection
+from matplotlib.lines import Line2D
+from matplotlib.text import Text
+from scipy.special import erfc
+
+from sphlab.study import figures as figs
+from sphlab.study import sweep
+from sphlab.study.spec import load_study
+from sphlab.study.store import Store
+
+REPO = Path(__file__).resolve().parents[1]
+STUDIES = sorted(p.parent.name for p in (REPO / "docs").glob("*/results.csv"))
+
+
+def _undrawn_tick_labels(fig) -> set:
+    """Tick labels outside the view limits: matplotlib keeps but does not draw them."""
+    out = set()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            tol = 1e-9 * max(abs(lo), abs(hi), 1e-300)
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                loc = tick.get_loc()
+                if loc is None or not lo - tol <= loc <= hi + tol:
+                    out.update((tick.label1, tick.label2))
+    return out
+
+
+def _texts(fig):
+    """Every drawn text and its box on the canvas."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    hidden = _undrawn_tick_labels(fig)
+    out = []
+    for t in fig.findobj(Text):
+        if t in hidden or not t.get_text().strip() or not t.get_visible():
+            continue
+        if t.axes is not None and not t.axes.get_visible():
+            continue
+        out.append((t, t.get_window_extent(r)))
+    return out, r
+
+
+def _points(fig):
+    """Every data point in display coordinates (lines' vertices, scatter offsets)."""
+    pts = []
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        for line in ax.get_lines():
+            if line.get_visible() and line.get_marker() not in ("None", None, ""):
+                xy = np.column_stack(line.get_data()).astype(float)
+                pts.append(line.get_transform().transform(xy))
+        for coll in ax.collections:
+            if isinstance(coll, PathCollection) and coll.get_visible() and len(coll.get_offsets()):
+                pts.append(coll.get_offset_transform().transform(coll.get_offsets()))
+    return np.concatenate(pts) if pts else np.empty((0, 2))
+
+
+def layout_problems(fig) -> list[str]:
+    texts, r = _texts(fig)
+    W, H = fig.bbox.width, fig.bbox.height
+    problems = []
+    for t, bb in texts:
+        if bb.x0 < -0.5 or bb.y0 < -0.5 or bb.x1 > W + 0.5 or bb.y1 > H + 0.5:
+            problems.append(f"clipped by the figure edge: {t.get_text()!r}")
+    for (a, ba), (b, bb) in itertools.combinations(texts, 2):
+        if ba.shrunk(0.95, 0.9).overlaps(bb.shrunk(0.95, 0.9)):
+            problems.append(f"texts overlap: {a.get_text()!r} and {b.get_text()!r}")
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()] + list(fig.legends)
+    pts = _points(fig)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    for leg in legends:
+        bb = leg.get_window_extent(r)
+        inside = (pts[:, 0] > bb.x0) & (pts[:, 0] < bb.x1) & (pts[:, 1] > bb.y0) & (pts[:, 1] < bb.y1)
+        if inside.any():
+            problems.append(f"a legend covers {inside.sum()} data point(s)")
+        labels = [t.get_text() for t in leg.get_texts()]
+        dup = sorted({x for x in labels if labels.count(x) > 1})
+        if dup:
+            problems.append(f"legend labels twice: {dup}")
+    return problems
+
+
+@pytest.fixture
+def checked(monkeypatch):
+    """figs._save, checking each figure before it is written; collects the problems."""
+    found, save = {}, figs._save
+
+    def checking_save(fig, path):
+        found[path.name] = layout_problems(fig)
+        save(fig, path)
+
+    monkeypatch.setattr(figs, "_save", checking_save)
+    return found
+
+
+def _study(name):
+    study, lines = load_study(REPO / "studies" / f"{name}.yaml")
+    return study, sweep.swept_keys(sweep.expand(study, lines))
+
+
+def _synthetic_profiles(store: Store, df: pd.DataFrame, seed=0) -> None:
+    rng = np.random.default_rng(seed)
+    for _, row in df.iterrows():
+        scene, d = row.get("scene.name"), store.run_dir(row["run_id"])
+        times = np.linspace(0, 250, 11)
+        if scene == "rayleigh":
+            c = np.arange(0.5, 30)
+            nu = 0.15 * (1 + 0.3 * rng.random())
+            u = [erfc(c / (2 * np.sqrt(nu * t))) if t else 0 * c for t in times]
+        elif scene == "annulus":
+            c = np.linspace(26.5, 39.5, 14)
+            u = [(1 - t / 500) * 30 / c + t / 500 * c / 33 for t in times]
+        elif scene in ("uniform_channel", "parabolic_channel"):
+            c = np.arange(0.5, 37)
+            base = np.ones_like(c) if scene == "uniform_channel" else 4 * c * (37 - c) / 37 ** 2
+            u = [base * (1 - t / 1000) for t in times]
+        else:
+            continue
+        d.mkdir(parents=True, exist_ok=True)
+        coord = "r" if scene == "annulus" else "y"
+        prof = pd.concat([pd.DataFrame({"t": t, coord: c, "u": ui}) for t, ui in zip(times, u)])
+        prof.to_csv(d / "profiles.csv", index=False)
+        (d / "config.yaml").write_text(yaml.safe_dump({"viscosity": {"nu": 0.15}}))
+
+
+@pytest.mark.parametrize("name", STUDIES)
+def test_study_figures_are_readable(name, tmp_path, checked):
+    study, swept = _study(name)
+    df = pd.read_csv(REPO / "docs" / name / "results.csv")
+    store = Store(tmp_path)
+    _synthetic_profiles(store, df)
+    drawn, problems = figs.draw_all(store, df, swept, study.figures, tmp_path / "figures")
+    assert not problems
+    assert drawn, f"{name}: the study's results draw no figure"
+    assert set(checked) == {f for f, _ in drawn}
+    bad = {f: p for f, p in checked.items() if p}
+    assert not bad, bad
+
+
+def test_the_checker_finds_what_it_looks_for():
+    """A figure with each fault: the test above would not pass it."""
+    fig, ax = matplotlib.pyplot.subplots(figsize=(3, 2))
+    ax.plot([0, 1], [0, 1], "o", label="a")
+    ax.plot([0, 1], [1, 0], "o", label="a")
+    ax.legend(loc="center")  # over the crossing: no point there, so add one
+    ax.plot([0.5], [0.5], "s")
+    ax.text(0.1, 0.1, "overlapping text")
+    ax.text(0.12, 0.1, "overlapping text")
+    fig.text(0.9, 0.5, "off the edge of the figure")
+    found = "\n".join(layout_problems(fig))
+    for what in ("clipped", "texts overlap", "legend covers", "legend labels twice"):
+        assert what in found, (what, found)
+    matplotlib.pyplot.close(fig)
