@@ -27,8 +27,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..diagnostics.fits import delta_thickness  # noqa: E402
-from .frame import (STATUS_ORDER, distinct_columns, label, numeric, readable,  # noqa: E402
-                    series_columns)
+from matplotlib.lines import Line2D  # noqa: E402
+
+from .frame import (STATUS_ORDER, _part, distinct_columns, fmt, label,  # noqa: E402
+                    numeric, readable, series_columns)
 
 DELTA_COEF = 3.6428  # delta(0.01 U) = 2 erfcinv(0.01) sqrt(nu t), Stokes' first problem
 STATUS_STYLE = {"ok": ("o", "tab:green"), "decoupled": ("D", "tab:purple"),
@@ -74,14 +76,123 @@ def _style(k: int) -> dict:
     return {"color": plt.get_cmap("tab10")(k % 10), "marker": MARKERS[(k // 10) % len(MARKERS)]}
 
 
-def _lines_by_group(ax, df, x, y, groups, **kw):
+MAX_SERIES = 8  # more series than this in one axes: one panel per value of a column
+
+
+class Encoding:
+    """Colour by one column, marker by a second, open or filled marker by a third (two
+    values), when that tells every series apart; else a colour and marker per series."""
+
+    def __init__(self, firsts: pd.DataFrame, cols: list[str]):
+        self.cols, self.values = [], {}
+        n = {c: len({fmt(v) for v in firsts[c]}) for c in cols}
+        by_n = sorted(cols, key=lambda c: -n[c])
+        fill = [c for c in reversed(by_n) if n[c] == 2][:1] if len(cols) == 3 else []
+        rest = [c for c in by_n if c not in fill]
+        if len(cols) <= 3 and rest and n[rest[0]] <= 10 and \
+                (len(rest) < 2 or n[rest[1]] <= len(MARKERS)):
+            self.cols = rest + fill  # colour, marker, fill
+            for c in self.cols:
+                self.values[c] = list(dict.fromkeys(fmt(v) for v in firsts[c]))
+        self.firsts = firsts
+
+    def style(self, row, k: int) -> dict:
+        if not self.cols:
+            return _style(k)
+        idx = [self.values[c].index(fmt(row[c])) for c in self.cols]
+        st = {"color": plt.get_cmap("tab10")(idx[0] % 10),
+              "marker": MARKERS[idx[1]] if len(idx) > 1 else "o"}
+        if len(idx) > 2 and idx[2] == 1:
+            st["mfc"] = "none"
+        return st
+
+    def key(self) -> tuple[list, list]:
+        """Legend entries for the columns: coloured squares, grey markers, open/filled."""
+        handles, labels = [], []
+        for j, c in enumerate(self.cols):
+            rows = {fmt(r[c]): r for _, r in self.firsts.iterrows()}
+            for k, v in enumerate(self.values[c]):
+                row = rows[v]
+                if j == 0:
+                    h = Line2D([], [], ls="", marker="s", color=plt.get_cmap("tab10")(k % 10))
+                elif j == 1:
+                    h = Line2D([], [], ls="", marker=MARKERS[k], color="0.35")
+                else:
+                    h = Line2D([], [], ls="", marker="o", color="0.35",
+                               mfc="none" if k else "0.35")
+                handles.append(h)
+                labels.append(_value_name(row, c))
+        return handles, labels
+
+
+def _value_name(row, col: str) -> str:
+    """A column's value as a legend entry or panel title; a run without the key says so."""
+    return _part(row, col) or f"no {col.removesuffix('.name').rsplit('.', 1)[-1]}"
+
+
+def _facet_column(firsts: pd.DataFrame, cols: list[str]) -> str | None:
+    """The column whose values split the series into panels of at most MAX_SERIES, with the
+    fewest panels (at most 6); None when one axes holds them all."""
+    if len(firsts) <= MAX_SERIES:
+        return None
+    best = None
+    for c in cols:
+        sizes = firsts[c].map(fmt).value_counts()
+        rank = (len(sizes), c == "case")  # a plugin or a value before the study's own cases
+        if sizes.max() <= MAX_SERIES and len(sizes) <= 6 and (best is None or rank < best[0]):
+            best = (rank, c)
+    return best[1] if best else None
+
+
+def _series_axes(df, groups, width=6.0, height=4.2, facets=True):
+    """(figure, [(axes, [(series frame, style, label)])], encoding): the series of df by
+    ``groups``, in panels by a facet column when there are too many for one axes."""
     parts, cols = _series_labels(df, groups)
-    for k, (key, sub) in enumerate(parts):
+    firsts = pd.DataFrame([sub.iloc[0] for _, sub in parts]) if parts else df.head(0)
+    facet = _facet_column(firsts, cols) if facets and groups else None
+    enc = Encoding(firsts, [c for c in cols if c != facet]) if groups else Encoding(firsts, [])
+    values = list(dict.fromkeys(fmt(v) for v in firsts[facet])) if facet else [None]
+    ncols = min(len(values), 3)
+    nrows = -(-len(values) // ncols)
+    fig, axes = _figure(ncols, nrows, width=width if ncols == 1 else 3.6 * ncols + 2.0,
+                        height=height if nrows == 1 else 3.2 * nrows, sharex=True, sharey=True)
+    for ax in axes.ravel()[len(values):]:
+        ax.set_visible(False)
+    for ax in axes.ravel()[:len(values)]:  # a panel above an empty slot keeps its x ticks
+        ax.xaxis.set_tick_params(labelbottom=True)
+    panels = []
+    for ax, v in zip(axes.ravel(), values):
+        series = [(sub, enc.style(sub.iloc[0], k), label(sub.iloc[0], cols) if groups else None)
+                  for k, (_, sub) in enumerate(parts)
+                  if facet is None or fmt(sub.iloc[0][facet]) == v]
+        if facet:
+            ax.set_title(_value_name(series[0][0].iloc[0], facet), fontsize=8)
+        panels.append((ax, series))
+    enc.facet, enc.facet_values = facet, values
+    return fig, panels, enc
+
+
+def _key_legend(fig, panels, enc) -> None:
+    """One legend outside the axes: the encoding's key (or a label per series), then the
+    references (exact values, theory, front), each label once."""
+    seen = {}
+    if enc.cols:
+        seen.update(zip(enc.key()[1], enc.key()[0]))
+    for ax, _ in panels:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if not (enc.cols and getattr(h, "_series", False)):
+                seen.setdefault(lab, h)
+    if seen:
+        fig.legend(list(seen.values()), list(seen), loc="outside right upper", fontsize=7)
+
+
+def _lines_by_group(ax, series, x, y, **kw):
+    for sub, style, lab in series:
         g = sub.assign(_x=x[sub.index], _y=y[sub.index]).groupby("_x")["_y"]
         mean, std = g.mean(), g.std().fillna(0.0)
-        lab = label(sub.iloc[0], cols) if groups else None
-        ax.errorbar(mean.index, mean.values, yerr=std.values, ms=4, capsize=2, label=lab,
-                    **_style(k), **kw)
+        cont = ax.errorbar(mean.index, mean.values, yerr=std.values, ms=4, capsize=2, label=lab,
+                           **style, **kw)
+        cont._series = True
 
 
 def _chosen(df: pd.DataFrame, opts) -> pd.DataFrame:
@@ -115,22 +226,27 @@ def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     groups = series_columns(ok, swept, exclude=("seed", opts.x))
     zipped = _zipped_with(ok, x, groups)
     groups = [g for g in groups if g not in zipped]
-    fig, axes = _figure()
-    ax = axes[0][0]
-    _lines_by_group(ax, ok, x, numeric(ok, opts.metric), groups)
+    fig, panels, enc = _series_axes(ok, groups)
     bad = df[df["status"].isin(["unstable", "failed", "decoupled"])]
-    if not bad.empty:
-        ax.plot(numeric(bad, opts.x, opts.missing_x), np.full(len(bad), ax.get_ylim()[1]), "x",
-                color="tab:red", label="unstable / failed / decoupled")
     ratio = "ratio" in opts.metric
-    ax.axhline(1.0 if ratio else 0.0, color="k", lw=0.8, ls="--",
-               label="exact: nu_eff = nu" if ratio else "exact: no excess")
+    for ax, series in panels:
+        _lines_by_group(ax, series, x, numeric(ok, opts.metric))
+        ax.axhline(1.0 if ratio else 0.0, color="k", lw=0.8, ls="--",
+                   label="exact: nu_eff = nu" if ratio else "exact: no excess")
+    ax0 = panels[0][0]
+    top = ax0.get_ylim()[1]
+    for (ax, _), v in zip(panels, enc.facet_values):  # along the top: runs that did not finish
+        b = bad if enc.facet is None or enc.facet not in bad else bad[bad[enc.facet].map(fmt) == v]
+        if not b.empty:
+            ax.plot(numeric(b, opts.x, opts.missing_x), np.full(len(b), top), "x",
+                    color="k", label="unstable / failed / decoupled")
     xlabel = readable(opts.x)
     if opts.x not in ("kernel.f",) and opts.missing_x is not None:
         xlabel += f" (runs without it at {opts.missing_x:g})"
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(readable(opts.metric))
-    _legend(ax)
+    for ax, _ in panels:
+        ax.set_xlabel(xlabel, fontsize=8)
+    ax0.set_ylabel(readable(opts.metric))
+    _key_legend(fig, panels, enc)
     _save(fig, out / "nu_eff_vs_f.png")
     return [("nu_eff_vs_f.png", f"{readable(opts.metric)} against {readable(opts.x)}; dashed: "
                                 "the exact value; error bars: spread over seeds")]
@@ -165,28 +281,42 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     ok = ok[np.isfinite(ok["_cost"]) & np.isfinite(ok["_err"]) & (ok["_cost"] > 0)]
     if ok.empty:
         return []
-    groups = series_columns(ok, swept, exclude=("seed",) + tuple(_numeric_axes(ok, swept)))
-    fig, axes = _figure()
-    ax = axes[0][0]
-    parts, cols = _series_labels(ok, groups)
-    for k, (key, sub) in enumerate(parts):
-        ax.scatter(sub["_cost"], sub["_err"].clip(lower=1e-6), s=18,
-                   label=label(sub.iloc[0], cols) if groups else None, **_style(k))
+    numeric_axes = _numeric_axes(ok, swept)
+    groups = series_columns(ok, swept, exclude=("seed",) + tuple(numeric_axes))
+    # one axes: the front compares every run with every other
+    fig, panels, enc = _series_axes(ok, groups, facets=False)
+    ax, series = panels[0]
+    for sub, style, lab in series:
+        h = ax.scatter(sub["_cost"], sub["_err"].clip(lower=1e-6), s=18, label=lab,
+                       color=style["color"], marker=style["marker"],
+                       facecolors="none" if style.get("mfc") == "none" else style["color"])
+        h._series = True
     front = pareto_front(ok["_cost"].to_numpy(), ok["_err"].to_numpy())
     fc, fe = ok["_cost"].to_numpy()[front], ok["_err"].clip(lower=1e-6).to_numpy()[front]
     ax.step(fc, fe, where="post", color="k", lw=1)
-    ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front")
+    ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front (numbered)")
+    names = _front_names(ok.iloc[front], groups, numeric_axes)
+    for k, (c, e) in enumerate(zip(fc, fe), 1):  # numbers, named in the caption
+        ax.annotate(str(k), (c, e), xytext=(5, 3), textcoords="offset points", fontsize=7)
     ax.set_xscale("log")
     ax.set_yscale("log")
     for axis in (ax.xaxis, ax.yaxis):
         _plain_log_ticks(axis)
     ax.set_xlabel(readable(opts.cost))
     ax.set_ylabel(f"error |{opts.metric} - {opts.target:g}|")
-    _legend(ax)
+    _key_legend(fig, panels, enc)
     _save(fig, out / "speed_accuracy.png")
+    listed = "; ".join(f"{k}: {n}" for k, n in enumerate(names, 1))
     return [("speed_accuracy.png", f"{readable(opts.cost)} against |{opts.metric} - "
                                    f"{opts.target:g}| for the runs that finished; circled: the "
-                                   "Pareto front (no run is both cheaper and more accurate)")]
+                                   f"Pareto front (no run is both cheaper and more accurate), "
+                                   f"cheapest first: {listed}")]
+
+
+def _front_names(front: pd.DataFrame, groups: list[str], numeric_axes: list[str]) -> list[str]:
+    """Each front run by its series and its values of the numeric axes (f 0.3, dt 0.25)."""
+    cols = [c for c in groups + numeric_axes if c in front.columns]
+    return [label(row, cols) for _, row in front.iterrows()]
 
 
 def _numeric_axes(df: pd.DataFrame, swept: list) -> list[str]:
