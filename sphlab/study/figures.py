@@ -592,39 +592,45 @@ def fig12(store, df, swept, opts, out):
                                   "solid: theory 3.6428 sqrt(nu t) (paper Fig. 12)")]
 
 
+def _last_deltas(store, g, x):
+    """(f, delta at the last sample, its theory) of each run of a series that has profiles."""
+    out = []
+    for _, row in g.iterrows():
+        prof = _profiles(store, row["run_id"])
+        if prof is None:
+            continue
+        nu, U = _rayleigh_nu_u(store, row)
+        ts, deltas = _delta_series(prof, U)
+        if len(ts):
+            out.append((numeric(g.loc[[row.name]], x, 0.0).iloc[0], deltas[-1],
+                        DELTA_COEF * np.sqrt(nu * ts[-1])))
+    return out
+
+
 def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
     sub = df[_scene(df, "rayleigh") & (df["status"] == "ok")]
     if sub.empty:
         return []
     groups = series_columns(sub, swept, exclude=("seed", x))
-    fig, axes = _figure()
-    ax = axes[0][0]
+    fig, panels, enc = _series_axes(sub, groups)
     theory = []
-    parts, cols = _series_labels(sub, groups)
-    for k, (key, g) in enumerate(parts):
-        fs, ds = [], []
-        for _, row in g.iterrows():
-            prof = _profiles(store, row["run_id"])
-            if prof is None:
-                continue
-            nu, U = _rayleigh_nu_u(store, row)
-            ts, deltas = _delta_series(prof, U)
-            if len(ts):
-                fs.append(numeric(g.loc[[row.name]], x, 0.0).iloc[0])
-                ds.append(deltas[-1])
-                theory.append(DELTA_COEF * np.sqrt(nu * ts[-1]))
-        if fs:
-            order = np.argsort(fs)
-            ax.plot(np.array(fs)[order], np.array(ds)[order], "-", ms=4,
-                    label=label(g.iloc[0], cols) if groups else None, **_style(k))
+    for ax, series in panels:
+        for g, style, lab in series:
+            pts = sorted(_last_deltas(store, g, x))
+            if pts:
+                h, = ax.plot([p[0] for p in pts], [p[1] for p in pts], "-", ms=4, label=lab,
+                             **style)
+                h._series = True
+                theory += [p[2] for p in pts]
     if not theory:
         plt.close(fig)
         return []
-    for d in sorted({float(f"{d:.3g}") for d in theory}):
-        ax.axhline(d, color="k", lw=1.2, label=f"theory 3.6428 sqrt(nu t) = {d:.3g}")
-    ax.set_xlabel(readable(x))
-    ax.set_ylabel("delta at the last sample (h)")
-    _legend(ax)
+    for ax, _ in panels:
+        for d in sorted({float(f"{d:.3g}") for d in theory}):
+            ax.axhline(d, color="k", lw=1.2, label=f"theory 3.6428 sqrt(nu t) = {d:.3g}")
+        ax.set_xlabel(readable(x), fontsize=8)
+    panels[0][0].set_ylabel("delta at the last sample (h)")
+    _key_legend(fig, panels, enc)
     _save(fig, out / "fig13_delta_f.png")
     return [("fig13_delta_f.png", "Rayleigh flow: delta(0.01 U) at the last sample against the "
                                   "flattening f; line: theory (paper Fig. 13)")]
