@@ -21,29 +21,45 @@ def _reference(cfg, metrics, coord, t, c):
 
 
 def profile_evolution(path: Path, samples, cfg: dict, metrics: dict, coord: str) -> None:
+    """u / U against the profile coordinate at every sample, the analytic profile dashed and
+    named in the legend (outside the axes, so that it never covers the profiles)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(5, 5.5))
+    fig, ax = plt.subplots(figsize=(6.2, 5.0), layout="constrained")
     cmap = plt.get_cmap("viridis")
     n = len(samples)
+    U = _speed(cfg, samples, coord)
+    reference = False
     for k, (t, c, u) in enumerate(samples):
         color = cmap(k / max(n - 1, 1))
-        ax.plot(u, c, "o-", ms=2.5, lw=1, color=color, label=f"t = {t:g}")
+        ax.plot(u / U, c, "o-", ms=2.5, lw=1, color=color, label=f"t = {t:g}")
         ref = _reference(cfg, metrics, coord, t, c)
         if ref is not None:
-            ax.plot(ref, c, "--", lw=0.8, color=color)
+            ax.plot(ref / U, c, "--", lw=0.8, color=color)
+            reference = True
+    if reference:  # one entry, after the times, for the dashed curve of each
+        ax.plot([], [], "--", lw=0.8, color="0.4", label="theory U erfc(y / 2 sqrt(nu t))")
     if coord == "r":
         t0, c0, u0 = samples[0]
         ok = np.isfinite(u0)
         # solid-body rotation with the free vortex's angular momentum: the inviscid end state
         omega = np.trapezoid(u0[ok] * c0[ok] ** 2, c0[ok]) / np.trapezoid(c0[ok] ** 3, c0[ok])
-        ax.plot(omega * c0, c0, ":", color="k", label="solid body")
+        ax.plot(omega * c0 / U, c0, ":", color="k", label="solid body, same angular momentum")
     title = f"{cfg['scene']['name']}, kernel {cfg['kernel']['name']}, walls {cfg['wall_model']['name']}"
-    ax.set_title(title + f"\nstatus {metrics.get('status')}", fontsize=9)
-    ax.set_xlabel("u_theta" if coord == "r" else "u")
-    ax.set_ylabel(coord)
-    ax.legend(fontsize=6, ncol=2)
-    fig.tight_layout()
+    ax.set_title(title + f", status {metrics.get('status')}", fontsize=9)
+    ax.set_xlabel("u_theta / U" if coord == "r" else "u / U")
+    ax.set_ylabel(f"{coord} (h)")
+    fig.legend(loc="outside right upper", fontsize=6, ncol=1 if n <= 24 else 2)
     tmp = path.with_name(f".{path.name}.tmp.png")
     fig.savefig(tmp, dpi=110)
     plt.close(fig)
     tmp.replace(path)
+
+
+def _speed(cfg, samples, coord) -> float:
+    """The velocity scale U: the scene's wall or initial speed, else the largest sampled."""
+    scene = cfg["scene"]
+    for key in ("u_wall", "u0"):
+        if scene.get(key):
+            return float(scene[key])
+    top = max((np.nanmax(np.abs(u)) for _, _, u in samples if np.isfinite(u).any()), default=1.0)
+    return float(top) or 1.0

@@ -173,3 +173,29 @@ def test_the_checker_finds_what_it_looks_for():
     for what in ("clipped", "texts overlap", "legend covers", "legend labels twice"):
         assert what in found, (what, found)
     matplotlib.pyplot.close(fig)
+
+
+@pytest.mark.parametrize("scene,coord", [("rayleigh", "y"), ("annulus", "r")])
+def test_run_figure_is_readable_and_names_its_reference(tmp_path, monkeypatch, scene, coord):
+    from matplotlib.figure import Figure
+
+    from sphlab.figures import profile_evolution
+
+    seen = {}
+
+    def checking_savefig(fig, *a, **kw):
+        seen["problems"] = layout_problems(fig)
+        seen["labels"] = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+        seen["xlabel"] = fig.axes[0].get_xlabel()
+
+    monkeypatch.setattr(Figure, "savefig", checking_savefig)
+    monkeypatch.setattr(Path, "replace", lambda self, target: None)
+    c = np.arange(0.5, 30) if coord == "y" else np.linspace(26.5, 39.5, 14)
+    samples = [(t, c, erfc(c / (2 * np.sqrt(0.15 * t))) if t else 0 * c) for t in range(0, 260, 25)]
+    cfg = {"scene": {"name": scene, "u_wall": 2.0}, "kernel": {"name": "m4"},
+           "wall_model": {"name": "normal_only"}}
+    profile_evolution(tmp_path / "p.png", samples, cfg, {"nu": 0.15, "status": "ok"}, coord)
+    assert seen["problems"] == []
+    ref = [lab for lab in seen["labels"] if lab.startswith(("theory", "solid body"))]
+    assert len(ref) == 1, seen["labels"]  # the analytic curve, named once
+    assert seen["xlabel"] == ("u / U" if coord == "y" else "u_theta / U")
