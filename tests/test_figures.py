@@ -199,3 +199,17 @@ def test_run_figure_is_readable_and_names_its_reference(tmp_path, monkeypatch, s
     ref = [lab for lab in seen["labels"] if lab.startswith(("theory", "solid body"))]
     assert len(ref) == 1, seen["labels"]  # the analytic curve, named once
     assert seen["xlabel"] == ("u / U" if coord == "y" else "u_theta / U")
+
+
+def test_nu_eff_chart_marks_only_the_unfinished_runs_of_its_own_cases(tmp_path, checked):
+    """An unstable uniform-flow run is no point of a Rayleigh chart (seen in the quick study)."""
+    study, swept = _study("paper")
+    df = pd.read_csv(REPO / "docs" / "paper" / "results.csv")
+    ray = df[df["case"] == "rayleigh_f"]
+    other = df[df["case"] == "uniform"].assign(status="unstable")
+    opts = study.figures.nu_eff_vs_f.model_copy(update={"cases": None})
+    drawn = {}
+    for name, frame in (("alone", ray), ("with_other", pd.concat([ray, other]))):
+        figs.nu_eff_vs_f(frame, swept, opts, tmp_path / name)
+        drawn[name] = (tmp_path / name / "nu_eff_vs_f.png").read_bytes()
+    assert drawn["alone"] == drawn["with_other"]

@@ -227,7 +227,8 @@ def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     zipped = _zipped_with(ok, x, groups)
     groups = [g for g in groups if g not in zipped]
     fig, panels, enc = _series_axes(ok, groups)
-    bad = df[df["status"].isin(["unstable", "failed", "decoupled"])]
+    # the runs that did not finish, of the cases drawn (not an unstable run of another scene)
+    bad = df[df["status"].isin(["unstable", "failed", "decoupled"]) & df["case"].isin(ok["case"])]
     ratio = "ratio" in opts.metric
     for ax, series in panels:
         _lines_by_group(ax, series, x, numeric(ok, opts.metric))
