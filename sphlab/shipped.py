@@ -54,9 +54,12 @@ def copy_out(wanted: list[str], dest: Path, force: bool = False) -> list[Path]:
     clash = [str(d) for d in files.values() if d.exists()]
     if clash and not force:
         raise UserError(f"{', '.join(clash)}: exists already; pass --force to overwrite")
-    for src, dst in files.items():
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(src, dst)
+    try:
+        for src, dst in files.items():
+            dst.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(src, dst)
+    except OSError as exc:
+        raise UserError(f"--to {dest}: cannot write {exc.filename}: {exc.strerror}") from None
     return list(files.values())
 
 

@@ -120,3 +120,11 @@ def test_copy_out_a_study_with_its_configs(tmp_path, capsys, monkeypatch):
     assert main(["copy", "quick", "--to", str(tmp_path / "w")]) == 2  # no silent overwrite
     assert "exists already" in capsys.readouterr().err
     assert main(["copy", "nosuch"]) == 2
+
+
+def test_copy_into_a_place_that_cannot_be_written_is_one_line(tmp_path, capsys):
+    (tmp_path / "file").write_text("not a directory")
+    assert main(["copy", "rayleigh", "--to", str(tmp_path / "file")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: --to {tmp_path / 'file'}: cannot write") and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
