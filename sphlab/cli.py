@@ -9,6 +9,7 @@ import argparse
 import json
 import os
 import sys
+import textwrap
 
 from . import __version__
 from .errors import PluginError, UserError
@@ -353,7 +354,9 @@ DESCRIPTIONS = {
 def _describe(sub) -> None:
     for name, parser in sub.choices.items():
         text, example = DESCRIPTIONS[name]
-        parser.description, parser.epilog = text, f"example:\n  {example}"
+        # raw, so that the examples keep their lines: the description is wrapped here
+        parser.description = textwrap.fill(text, 79)
+        parser.epilog = f"example:\n  {example}"
         parser.formatter_class = argparse.RawDescriptionHelpFormatter
 
 

@@ -32,7 +32,8 @@ def test_every_subcommand_has_a_description_and_an_example_that_parses():
     assert set(subs) == set(DESCRIPTIONS)
     for name, sub in subs.items():
         text = sub.format_help()
-        assert DESCRIPTIONS[name][0].split()[0] in text and "example:" in text, name
+        assert " ".join(DESCRIPTIONS[name][0].split()) in " ".join(text.split()), name
+        assert "example:" in text and max(map(len, text.splitlines())) <= 80, name
         for example in DESCRIPTIONS[name][1].split("\n"):
             words = shlex.split(example.split("|")[0])
             assert words[:2] == ["sphlab", name]
