@@ -88,7 +88,8 @@ def _sample(st, scheme, U, probes) -> tuple[tuple, dict]:
 
 
 def _snapshot(st) -> dict:
-    return {k: v.copy() for k, v in st.p.arrays().items()}
+    g = dict(zip(("g00", "g01", "g10", "g11"), st.g))  # the kernel tensor G of each particle
+    return {k: v.copy() for k, v in (st.p.arrays() | g).items()}
 
 
 @dataclass
@@ -264,7 +265,8 @@ def run_to_dir(cfg, out_dir, progress: bool = True) -> dict:
     from .output import write_run
     from .progress import ProgressBar
 
-    bar = ProgressBar(f"run {cfg.scene.name}") if progress else None
+    bar = ProgressBar(f"run {cfg.scene.name}", phase="compiling (on a cold cache), building "
+                      "the scene, relaxing") if progress else None
     res = simulate(cfg, bar.update if bar else None)
     if bar:
         bar.close(res.metrics["status"])

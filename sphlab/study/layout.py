@@ -20,7 +20,8 @@ from ..errors import UserError
 TMP_MARK = ".tmp-"  # runs/.<id>.tmp-<host>-<pid>: a study's run being written
 # A previous run's files that a new run in the same directory may not rewrite (sphlab run).
 RUN_OUTPUTS = ("metrics.json", "traceback.txt", "snapshots/snap_[0-9]*.npz",
-               "snapshots/snap_[0-9]*.vtk", "figures/profile_evolution.png")
+               "snapshots/snap_[0-9]*.vtu", "snapshots/snapshots.pvd",
+               "figures/profile_evolution.png")
 
 
 def probe_writable(out: Path, flag: str = "--out") -> None:
