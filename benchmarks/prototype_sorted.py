@@ -3,7 +3,7 @@ numba, to size the engine changes that docs/performance.md proposes for issue 6.
 
 Nothing in sphlab imports this file. It measures, on `sphlab bench`'s workload (square lattice,
 spacing 1, jitter +-0.05, m = 1, open domain, M4, self term included) and against the same
-C reference (benchmarks/density_ref.c), three ways of doing what sphlab.neighbors +
+C reference (sphlab/data/density_ref.c), three ways of doing what sphlab.neighbors +
 sphlab.schemes.passes.density_pass do today:
 
 A. "sorted, no list": the C reference's algorithm in numba -- counting sort of the particles

@@ -14,7 +14,7 @@ density" is SPHEvaluator.update() + evaluate(); "density only" is evaluate() wit
 neighbours. pairs/s counts ordered pairs within 2h, self pairs included, as sphlab bench does.
 ``--save DIR`` writes each case's rho as DIR/rho_<n>_<h>.npy, to compare with sphlab's
 density on the same particles (docs/performance.md shows the one-line check). With a C
-compiler on PATH, each repeat also runs benchmarks/density_ref.c (compiled as `sphlab bench`
+compiler on PATH, each repeat also runs sphlab/data/density_ref.c (compiled as `sphlab bench`
 compiles it), so that the ratio to C is taken under the same load as sphlab's.
 """
 
@@ -31,6 +31,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+from sphlab.bench import C_SOURCE as C_REFERENCE  # sphlab/data/density_ref.c
 
 
 def lattice(n, seed=0, jitter=0.05):
@@ -50,13 +52,13 @@ def timed(fn):
 
 
 def c_reference(tmp):
-    """benchmarks/density_ref.c as a ctypes function (x, y, m, h) -> (search s, density s)."""
+    """sphlab/data/density_ref.c as a ctypes function (x, y, m, h) -> (search s, density s)."""
     cc = shutil.which("cc") or shutil.which("gcc")
     if cc is None:
         return None
     lib = Path(tmp) / "density_ref.so"
     subprocess.run([cc, "-O3", "-march=native", "-fno-math-errno", "-fopenmp-simd", "-shared",
-                    "-fPIC", "-o", str(lib), str(Path(__file__).with_name("density_ref.c")),
+                    "-fPIC", "-o", str(lib), str(C_REFERENCE),
                     "-lm"], check=True)
     fn = ctypes.CDLL(str(lib)).density_ref
     dp = ctypes.POINTER(ctypes.c_double)

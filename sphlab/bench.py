@@ -5,7 +5,7 @@ The cases of issue 6, medians of repeats, one thread unless a case says otherwis
 * summation density (Eq. 1, M4 kernel, self term included) on a 2-D square lattice of spacing
   1, jittered by +-0.05, m = 1, open domain, at N = 1e4, 1e5, 1e6 and h/dx = 1.0, 1.3: with a
   fresh neighbour search (``NeighborList.update`` + ``density_pass``) and with the list
-  reused (density only). The C reference (benchmarks/density_ref.c, compiled here at run time
+  reused (density only). The C reference (sphlab/data/density_ref.c, compiled here at run time
   when a compiler is present) runs on the very same arrays, and its densities are checked
   against sphlab's (``c_ref_max_rel_diff``);
 * one density-homogenisation step of the Rayleigh scene (configs/rayleigh.yaml), per
@@ -48,9 +48,10 @@ import numpy as np
 
 from .errors import UserError
 
-REPO = Path(__file__).resolve().parents[1]
-C_SOURCE = REPO / "benchmarks" / "density_ref.c"
-RAYLEIGH = REPO / "configs" / "rayleigh.yaml"
+# Both inside the package (sphlab/data/), so that `sphlab bench` runs from any install.
+DATA = Path(__file__).resolve().parent / "data"
+C_SOURCE = DATA / "density_ref.c"
+RAYLEIGH = DATA / "configs" / "rayleigh.yaml"
 C_FLAGS = ["-O3", "-march=native", "-fno-math-errno", "-fopenmp-simd"]
 JITTER = 0.05  # the workload's lattice jitter, in units of the spacing
 SEARCH = "neighbour search + density"
@@ -96,7 +97,7 @@ def lattice(n: int, seed: int = 0):
 
 
 class CReference:
-    """benchmarks/density_ref.c, compiled into a temporary directory and called with ctypes."""
+    """sphlab/data/density_ref.c, compiled into a temporary directory and called with ctypes."""
 
     def __init__(self, lib, tmp, command: list[str]):
         self._lib, self._tmp, self.command = lib, tmp, command  # tmp lives as long as lib

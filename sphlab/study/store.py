@@ -26,7 +26,6 @@ from __future__ import annotations
 import errno
 import fcntl
 import hashlib
-import importlib
 import json
 import os
 import shutil
@@ -40,6 +39,7 @@ from pathlib import Path
 import pandas as pd
 
 from .. import __version__
+from ..cache import package_source_key
 from ..errors import UserError
 from ..output import atomic_write
 from .layout import TMP_MARK
@@ -55,20 +55,25 @@ def run_id(config: dict, version: str = __version__, code: dict | None = None) -
 
 
 def code_versions(config: dict) -> dict[str, str]:
-    """Distribution -> "version source-hash" of sphlab and of every plugin the config names:
-    a plugin whose code or version changed never reuses the runs of the old one."""
+    """Distribution -> "version source-hash" of sphlab, of every plugin the config names and of
+    every installed diagnostic (each run records them all): a plugin whose code or version
+    changed never reuses the runs of the old one."""
+    from ..diagnostics.sampled import GROUP, diagnostics
     from ..registry import FAMILIES, registries
 
     regs = registries()
     out = {"sphlab": f"{__version__} {_source_hash('sphlab')}"}
+    used = []
     for family in FAMILIES:
         section = config.get(family)
         name = section.get("name") if isinstance(section, dict) else None
         entry = regs[family].entries.get(name) if family in regs else None
-        if entry is None:
-            continue
-        top = entry.cls.__module__.partition(".")[0]
-        dist = _distribution(FAMILIES[family], name)
+        if entry is not None:
+            used.append((FAMILIES[family], name, entry.cls))
+    used += [(GROUP, d.name, type(d)) for d in diagnostics()]
+    for group, name, cls in used:
+        top = cls.__module__.partition(".")[0]
+        dist = _distribution(group, name)
         out[dist[0] if dist else top] = f"{dist[1] if dist else '?'} {_source_hash(top)}"
     return out
 
@@ -81,19 +86,11 @@ def _distribution(group: str, name: str) -> tuple[str, str] | None:
     return None
 
 
-@lru_cache(maxsize=None)
 def _source_hash(top: str) -> str:
-    """sha256 of a top-level module's Python sources (a package: every .py under it, by path);
-    once per process, so that a study's runs all see the code it started with."""
-    module = importlib.import_module(top)
-    file = Path(getattr(module, "__file__", None) or "")
-    files = sorted(file.parent.rglob("*.py")) if file.name == "__init__.py" else [file]
-    h = hashlib.sha256()
-    for f in files:
-        if f.is_file():
-            h.update(f.relative_to(file.parent).as_posix().encode() + b"\0")
-            h.update(f.read_bytes() + b"\0")
-    return h.hexdigest()[:16]
+    """The hash of a top-level module's Python sources (a package: every .py under it), once
+    per process, so that a study's runs all see the code it started with; the same hash that
+    keys the compiled loops (sphlab.cache.package_source_key)."""
+    return package_source_key(top)
 
 
 # An interrupted dask study leaves runs/.stop-<token>, which its tasks still running on the
