@@ -111,6 +111,10 @@ def _remove(files) -> int:
             n += 1
         except FileNotFoundError:  # another process removed it first
             pass
+        except PermissionError:
+            # an install the user cannot write (a shared venv on a cluster): numba does not use
+            # a cache in a folder it cannot write either, so a stale file there is never loaded
+            pass
     return n
 
 

@@ -11,7 +11,7 @@ description: >
   steps and durations; conventional against normal-only walls; circular against elliptic kernels.
 
 set:
-  run.snapshots: 1    # the final particles, for ParaView (snapshots/*.vtk)
+  run.snapshots: 1    # the final particles, for ParaView (snapshots/snapshots.pvd)
   run.figures: true   # each run's own profile figure (runs/<id>/figures/)
 
 cases:

@@ -67,3 +67,17 @@ def test_cache_clear_removes_every_cached_file(caches, capsys):
     assert not any(f.exists() for f in files) and not any(spec.iterdir())
     assert main(["cache"]) == 0
     assert "sphlab modules: 0 files" in capsys.readouterr().out
+
+
+def test_a_cache_the_user_cannot_remove_does_not_stop_the_import(caches, monkeypatch):
+    """A shared, read-only install: removing its stale cached functions fails with EACCES;
+    sphlab still imports (numba does not load caches from a folder it cannot write)."""
+    files = _plant(caches)
+
+    def refuse(self, *a, **k):
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(type(files[0]), "unlink", refuse)
+    monkeypatch.setattr(cache, "source_key", lambda: "changed")
+    assert cache.ensure_fresh() is True
+    assert all(f.exists() for f in files)
