@@ -213,3 +213,14 @@ def test_nu_eff_chart_marks_only_the_unfinished_runs_of_its_own_cases(tmp_path, 
         figs.nu_eff_vs_f(frame, swept, opts, tmp_path / name)
         drawn[name] = (tmp_path / name / "nu_eff_vs_f.png").read_bytes()
     assert drawn["alone"] == drawn["with_other"]
+
+
+def test_a_key_names_both_columns_when_they_share_a_value_name():
+    """Cases named after kernels (speed_accuracy: cases m4, elliptic, wcsph; kernels m4,
+    elliptic): the colour and the marker entries would carry the same labels, and merging a
+    figure's legend by label would drop the colours. Each says which column it is."""
+    firsts = pd.DataFrame({"case": ["m4", "elliptic", "wcsph", "wcsph"],
+                           "kernel.name": ["m4", "elliptic", "m4", "elliptic"]})
+    handles, labels = figs.Encoding(firsts, ["case", "kernel.name"]).key()
+    assert labels == ["case m4", "case elliptic", "case wcsph", "kernel m4", "kernel elliptic"]
+    assert len(set(labels)) == len(labels) == len(handles)

@@ -29,7 +29,7 @@ import pandas as pd  # noqa: E402
 from ..diagnostics.fits import delta_thickness  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
-from .frame import (STATUS_ORDER, _part, distinct_columns, fmt, label,  # noqa: E402
+from .frame import (BARE, STATUS_ORDER, _part, distinct_columns, fmt, label, short,  # noqa: E402
                     numeric, readable, series_columns)
 
 DELTA_COEF = 3.6428  # delta(0.01 U) = 2 erfcinv(0.01) sqrt(nu t), Stokes' first problem
@@ -106,13 +106,26 @@ class Encoding:
             st["mfc"] = "none"
         return st
 
+    def _names(self) -> dict[str, list[str]]:
+        """Each column's value names; where two columns share a name (a case named after its
+        kernel), both say which column they are, or one key entry would hide the other."""
+        names = {}
+        for c in self.cols:
+            rows = {fmt(r[c]): r for _, r in self.firsts.iterrows()}
+            names[c] = [_value_name(rows[v], c) for v in self.values[c]]
+        bare = dict(names)
+        for c in self.cols:
+            others = {n for d in self.cols if d != c for n in bare[d]}
+            if others & set(bare[c]):
+                names[c] = [f"{short(c)} {n}" if c in BARE else n for n in bare[c]]
+        return names
+
     def key(self) -> tuple[list, list]:
         """Legend entries for the columns: coloured squares, grey markers, open/filled."""
         handles, labels = [], []
+        names = self._names()
         for j, c in enumerate(self.cols):
-            rows = {fmt(r[c]): r for _, r in self.firsts.iterrows()}
             for k, v in enumerate(self.values[c]):
-                row = rows[v]
                 if j == 0:
                     h = Line2D([], [], ls="", marker="s", color=plt.get_cmap("tab10")(k % 10))
                 elif j == 1:
@@ -121,7 +134,7 @@ class Encoding:
                     h = Line2D([], [], ls="", marker="o", color="0.35",
                                mfc="none" if k else "0.35")
                 handles.append(h)
-                labels.append(_value_name(row, c))
+                labels.append(names[c][k])
         return handles, labels
 
 
