@@ -84,6 +84,10 @@ def _cmd_run(args) -> int:
     _check_out(out)
     if out.is_dir() and not args.force:
         _refuse_foreign_results(out, config)
+    if (out / "config.yaml").is_file():  # a run directory: a killed run's temporaries go now
+        from .study.layout import clean_temporaries
+
+        clean_temporaries(out)
     created = not out.exists()
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -114,12 +118,10 @@ def _cmd_run(args) -> int:
 
 def _check_out(out) -> None:
     """--out must take a run's files before the run starts, not after it finished (part of
-    _cmd_run); a killed run's temporary files there go now."""
-    from .study.layout import clean_temporaries, probe_writable
+    _cmd_run)."""
+    from .study.layout import probe_writable
 
     probe_writable(out)
-    if out.is_dir():
-        clean_temporaries(out)
 
 
 def _refuse_foreign_results(out, config: dict) -> None:
@@ -157,13 +159,12 @@ def _refuse_foreign_results(out, config: dict) -> None:
 
 
 def _is_study(path) -> bool:
-    """A study file names a base or cases, which no run config has (part of _cmd_validate)."""
-    import yaml
+    """A study file names a base or cases, which no run config has (part of _cmd_validate).
+    Read with the bounded parser: a file that cannot be read is the same one-line error that
+    loading it as either kind would give."""
+    from .config import load_yaml_node
 
-    try:
-        data = yaml.safe_load(open(path, encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
-        return False  # load_config says what is wrong with it
+    data, _ = load_yaml_node(path)
     return isinstance(data, dict) and ("cases" in data or "base" in data)
 
 
@@ -172,7 +173,7 @@ def _validate_study(path, args) -> list[str]:
     from .study import sweep
 
     try:
-        study, runs = sweep.load(path, args.set or [])
+        study, runs = sweep.load(path, args.set or [], max_runs=args.max_runs)
     except UserError as exc:
         return [p if p.startswith(str(path)) else f"{path}: {p}" for p in exc.problems]
     if not args.quiet:
@@ -191,10 +192,12 @@ def _study_dry_run(args) -> int:
     from .study import sweep
     from .study.store import Store
 
-    study, runs = sweep.load(args.study, args.set or [])
+    study, runs = sweep.load(args.study, args.set or [], max_runs=args.max_runs)
     out = Path(args.out) if args.out else Path("results") / study.name
     store, unique = Store(out), {r.id: r for r in runs}
-    todo = Counter(r.point.case for rid, r in unique.items() if not store.is_complete(rid))
+    # what the study would run: the missing runs and those whose worker died (Store.to_retry)
+    todo = Counter(r.point.case for rid, r in unique.items()
+                   if not store.is_complete(rid) or store.to_retry(rid))
     cases = Counter(r.point.case for r in unique.values())
     print(f"study {study.name}: valid; {len(runs)} points, {len(unique)} runs; in {out}: "
           f"{len(unique) - sum(todo.values())} done, {sum(todo.values())} would run")
@@ -299,6 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="dotted override, e.g. --set kernel.f=0.6 (repeatable)")
     s.add_argument("-q", "--quiet", action="store_true", help="print only problems")
+    s.add_argument("--max-runs", type=_positive, metavar="N",
+                   help="a study file: allow up to N runs (as `sphlab study --max-runs`)")
     s.set_defaults(func=_cmd_validate)
 
     s = sub.add_parser("run", help="run one config and write its results to DIR")

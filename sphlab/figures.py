@@ -11,6 +11,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from scipy.special import erfc  # noqa: E402
 
+from .files import atomic_path  # noqa: E402
+
 
 def _reference(cfg, metrics, coord, t, c):
     """The scene's analytic profile at time t, where there is one (erfc for the Rayleigh flow)."""
@@ -47,12 +49,11 @@ def profile_evolution(path: Path, samples, cfg: dict, metrics: dict, coord: str)
     title = f"{cfg['scene']['name']}, kernel {cfg['kernel']['name']}, walls {cfg['wall_model']['name']}"
     ax.set_title(title + f", status {metrics.get('status')}", fontsize=9)
     ax.set_xlabel("u_theta / U" if coord == "r" else "u / U")
-    ax.set_ylabel(f"{coord} (h)")
+    ax.set_ylabel(f"{coord} (scene units)")
     fig.legend(loc="outside right upper", fontsize=6, ncol=1 if n <= 24 else 2)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic_path(path) as tmp:  # .<name>.<random>.tmp.png, renamed into place
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
-    tmp.replace(path)
 
 
 def _speed(cfg, samples, coord) -> float:

@@ -79,7 +79,8 @@ def estimate(plugins: dict) -> tuple[int, int]:
     if not hasattr(scene.params, "dx"):
         return 0, 0
     n = _estimate(_key(scene), _key(kernel))
-    skin = getattr(getattr(plugins.get("scheme"), "params", None), "skin", 0.0) or 0.0
+    scheme = plugins.get("scheme")
+    skin = scheme.skin if scheme is not None else 0.0
     dx, dy = scene.lattice_spacing() if hasattr(scene, "lattice_spacing") else (scene.params.dx,) * 2
     neighbours = math.pi * (kernel.radius + skin) ** 2 / (dx * dy)
     return n, int(n * (_BYTES_PER_PARTICLE + _TABLE_BYTES_PER_NEIGHBOUR * neighbours))
@@ -89,8 +90,10 @@ def _gib(n: int) -> str:
     return f"{n / 2**30:.3g} GiB"
 
 
-def check(cfg, plugins: dict) -> list[str]:
-    """Problems of the run's size and duration, one line each naming the keys to change."""
+def check(cfg, plugins: dict, size: bool = True) -> tuple[list[str], list[str]]:
+    """(problems of the run's duration, of its size), one line each naming the keys to change;
+    the size (particles, memory) only with ``size``: at the edge, where the user's command
+    starts, not in a worker, whose free memory other runs share."""
     problems = []
     scheme, scene = plugins.get("scheme"), plugins.get("scene")
     dt = getattr(scheme, "dt", None)
@@ -102,8 +105,9 @@ def check(cfg, plugins: dict) -> list[str]:
         elif t_end / dt > MAX_STEPS:
             problems.append(f"scheme.dt: {dt:g} makes {t_end / dt:.3g} steps to run.t_end = "
                             f"{t_end:g}, more than {MAX_STEPS:g}: raise scheme.dt or lower run.t_end")
-    if scene is None or "kernel" not in plugins:
-        return problems
+    if scene is None or "kernel" not in plugins or not size:
+        return problems, []
+    duration, problems = problems, []
     n, need = estimate(plugins)
     cap = getattr(cfg.run, "max_particles", None)
     if cap is not None and n > cap:
@@ -113,5 +117,5 @@ def check(cfg, plugins: dict) -> list[str]:
     if free is not None and need > free:
         problems.append(f"scene.dx: {scene.params.dx:g} makes about {n:.3g} particles, which "
                         f"need about {_gib(need)} of memory; this machine has {_gib(free)} "
-                        f"available: raise scene.dx (or kernel.h relative to it)")
-    return problems
+                        f"available: raise scene.dx (and kernel.h with it)")
+    return duration, problems

@@ -6,54 +6,15 @@ a directory without metrics.json is an interrupted run, never a finished one.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
-import os
-import tempfile
-import threading
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import yaml
 
-
-_UMASK_LOCK = threading.Lock()
-
-
-def file_mode() -> int:
-    """What open() would give a new file: 0666 less the umask (mkstemp's 0600 would keep
-    colleagues sharing a results directory from reading it)."""
-    with _UMASK_LOCK:  # reading the umask means setting it: no other thread may see the 0
-        mask = os.umask(0)
-        os.umask(mask)
-    return 0o666 & ~mask
-
-
-@contextlib.contextmanager
-def atomic_path(path: Path):
-    """A temporary name next to ``path`` to write to; renamed into place (with the umask's
-    mode) only if the block ends without an exception."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.chmod(tmp, file_mode())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write(path: Path, data: str | bytes) -> None:
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        f.write(data.encode() if isinstance(data, str) else data)
-        f.flush()
-        os.fsync(f.fileno())
+from .files import atomic_path, atomic_write
 
 
 def _json_safe(v):

@@ -34,13 +34,14 @@ class RunResult:
     probes: list = field(default_factory=list)  # the diagnostics sampled (not written)
 
 
-def assemble(cfg):
+def assemble(cfg, sizes: bool = True):
     """Plugins from the config, checked against each other; one UserError lists every problem.
 
     Checked here, before anything runs (``sphlab validate`` and a study's validation call this
     too): numbers that are not finite (no parameter means anything at inf or nan; only the
     stability monitor's bounds may be inf, "no bound"), a scheme's ``incompatible`` plugin
-    choices, and each plugin's :meth:`sphlab.registry.Plugin.check` against the others.
+    choices, each plugin's :meth:`sphlab.registry.Plugin.check` against the others, the run's
+    duration against dt, and with ``sizes`` its particle count and memory (sphlab.limits).
     """
     regs = registries()
     plugins = {fam: regs[fam].create(getattr(cfg, fam)) for fam in regs if hasattr(cfg, fam)}
@@ -62,17 +63,33 @@ def assemble(cfg):
             problems.append(f"{family}.name: {name!r} cannot be used with scheme "
                             f"{scheme.name!r}: {why[name]}")
     # The checks compute with the values: they run only once the values are finite.
-    for family, plugin in (plugins.items() if not problems else ()):
+    sound = not problems
+    for family, plugin in (plugins.items() if sound else ()):
         try:
             problems.extend(plugin.check(plugins))
         except Exception as exc:  # a bug in the plugin, not the user's mistake
             raise PluginError(f"{family} {plugin.name!r}: check() raised "
                               f"{type(exc).__name__}: {exc}") from exc
-    if not problems:  # the size guards compute with the plugins: only once they are sound
-        problems.extend(limits.check(cfg, plugins))
+    if sound:
+        duration, size = _limits(cfg, plugins, sizes, others=bool(problems))
+        # a run too big to allocate is the first thing to fix, and said alone: the other
+        # checks' advice (kernel.h for a tiny scene.dx, say) would make it bigger still
+        problems = size or duration + problems
     if problems:
         raise UserError(problems)
     return plugins
+
+
+def _limits(cfg, plugins, sizes: bool, others: bool) -> tuple[list[str], list[str]]:
+    """The duration and size guards (sphlab.limits; the size builds the scene coarsely):
+    beside other problems of the plugins (a kernel.h out of range with a tiny scene.dx, say)
+    they still speak, but a scene those problems keep from building is left to them."""
+    try:
+        return limits.check(cfg, plugins, size=sizes)
+    except Exception:
+        if others:
+            return [], []
+        raise
 
 
 def _sample(st, scheme, U, probes) -> tuple[tuple, dict]:
@@ -113,7 +130,9 @@ def _plan(cfg, scene, dt) -> _Plan:
 def simulate(cfg, progress=None) -> RunResult:
     """Run a validated config. ``progress(fraction, text)`` is called as the run advances."""
     numba.set_num_threads(min(cfg.run.threads, numba.config.NUMBA_NUM_THREADS))
-    plugins = assemble(cfg)
+    # validated at the edge (sphlab run, validate, a study's validation) with the size guards;
+    # here, in what may be a worker sharing its memory with other runs, without them
+    plugins = assemble(cfg, sizes=False)
     scheme, scene = plugins["scheme"], plugins["scene"]
     plan = _plan(cfg, scene, scheme.dt)
     res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__},

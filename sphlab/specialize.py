@@ -27,7 +27,7 @@ import numba
 
 from .cache import package_source_key, specialized_dir
 from .errors import PluginError
-from .output import atomic_write
+from .files import atomic_write
 
 BEGIN = "# --- plugin bindings"
 END = "# --- end of plugin bindings"

@@ -15,6 +15,7 @@ import numpy as np
 from .kernels.tensor import fill_tensor
 from .neighbors import NeighborList
 from .particles import Particles
+from .schemes import Scheme
 from .space import Domain
 from .specialize import engine_passes
 
@@ -29,7 +30,7 @@ class State:
     wall_model: object
     orientation: object
     scene: object
-    skin: float = 0.1  # the neighbour list's skin, a length (scene units, like scene.dx)
+    skin: float = Scheme.default_skin  # the list's skin, a length (scene units, like scene.dx)
     t: float = 0.0
     step: int = 0
     # per-particle kernel tensors G (see sphlab.kernels.tensor) and sigma * det G

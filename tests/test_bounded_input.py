@@ -151,7 +151,8 @@ def test_the_particle_estimate_is_close_to_the_scene_it_estimates():
     from sphlab.run import assemble
 
     for name, dx in [("rayleigh", 0.25), ("annulus", 0.3), ("taylor_green", 0.2)]:
-        plugins = assemble(load_config(ROOT / f"configs/{name}.yaml", [f"scene.dx={dx}"]))
+        plugins = assemble(load_config(ROOT / f"configs/{name}.yaml",
+                                       [f"scene.dx={dx}", f"kernel.h={min(1.0, 4 * dx):g}"]))
         n, need = limits.estimate(plugins)
         p, _, _ = plugins["scene"].build(plugins["kernel"], np.random.default_rng(0))
         assert abs(n - len(p)) < 0.1 * len(p), (name, n, len(p))

@@ -167,3 +167,32 @@ def test_the_lock_excludes_another_process_names_it_and_dies_with_it(tmp_path):
         holder.wait()
     with Store(tmp_path).lock():  # the lock file is still there, and means nothing
         assert (tmp_path / ".lock").exists()
+
+
+def test_a_real_writers_temporary_is_recognised_and_cleaned(tmp_path):
+    """The temporaries sphlab's own writers make (atomic_path: data files, VTU, figures) are
+    what clean_temporaries removes; a user's file beside them, and a finished file, stay."""
+    from sphlab.files import atomic_path, is_temporary
+    from sphlab.study.layout import clean_temporaries
+
+    names = []
+    for name in ("metrics.json", "snapshots/snap_0001.vtu", "figures/profile_evolution.png"):
+        try:
+            with atomic_path(tmp_path / name) as tmp:  # a writer killed mid-way
+                tmp.write_bytes(b"half")
+                names.append(tmp.name)
+                shutil.copy(tmp, tmp.with_name(tmp.name + ".kept"))  # what a kill leaves
+                raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            pass
+        (tmp_path / name).parent.mkdir(exist_ok=True)
+    for n in names:
+        assert is_temporary(n), n
+    leftovers = sorted(p for p in tmp_path.rglob("*.kept"))
+    for p in leftovers:  # give them the temporary's own name back
+        p.rename(p.with_name(p.name.removesuffix(".kept")))
+    (tmp_path / "metrics.json").write_text("{}")  # a finished file
+    (tmp_path / ".notes.txt").write_text("mine")  # a user's hidden file
+    assert clean_temporaries(tmp_path) == 3
+    assert (tmp_path / "metrics.json").exists() and (tmp_path / ".notes.txt").exists()
+    assert not [p for p in tmp_path.rglob("*") if is_temporary(p.name)]

@@ -27,6 +27,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from ..diagnostics.fits import delta_thickness  # noqa: E402
+from ..files import atomic_path  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
 from .frame import (BARE, STATUS_ORDER, _part, distinct_columns, fmt, label, short,  # noqa: E402
@@ -42,10 +43,9 @@ def _save(fig, path: Path) -> None:
     """Write the figure atomically, its legends outside the axes included whole (the layout
     engine is matplotlib's constrained layout, set where the figure is made), and close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110, bbox_inches="tight")
+    with atomic_path(path) as tmp:  # .<name>.<random>.tmp.png, renamed into place
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
     plt.close(fig)
-    tmp.replace(path)
 
 
 def _figure(ncols=1, nrows=1, width=6.0, height=4.2, **kw):
@@ -476,10 +476,10 @@ def _evolution_panels(store, rows, cols, coord, opts, out, name, caption, solid_
             ax.plot(omega * r, r, ":", color="k", label="solid body")
         ax.set_title(label(row, cols) + ("" if row["status"] == "ok" else f" ({row['status']})"),
                      fontsize=8)
-        ax.set_xlabel("u_theta / U" if coord == "r" else "u / U")
+        ax.set_xlabel(("u_theta" if coord == "r" else "u") + " (scene units)")
         drawn += 1
     for ax in axes[:, 0]:
-        ax.set_ylabel(f"{coord} (h)")
+        ax.set_ylabel(f"{coord} (scene units)")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside right upper", fontsize=7)
     if not drawn:
@@ -529,8 +529,8 @@ def fig10(store, df, swept, opts, out):
     if not drawn:
         plt.close(fig)
         return []
-    ax.set_xlabel("u / U")
-    ax.set_ylabel("y (h)")
+    ax.set_xlabel("u (scene units)")
+    ax.set_ylabel("y (scene units)")
     _legend(ax)
     _save(fig, out / "fig10_parabolic.png")
     return [("fig10_parabolic.png", "parabolic inviscid flow: u(y) at the last sample against the "
@@ -599,7 +599,7 @@ def fig12(store, df, swept, opts, out):
         ax.plot(t, DELTA_COEF * np.sqrt(nu * t), "k-", lw=1.2,
                 label=f"theory 3.6428 sqrt(nu t), nu = {nu:g}")
     ax.set_xlabel("t (h / U)")
-    ax.set_ylabel("delta, where u = 0.01 U (h)")
+    ax.set_ylabel("delta, where u = 0.01 U (scene units)")
     _legend(ax)
     _save(fig, out / "fig12_delta_t.png")
     return [("fig12_delta_t.png", "Rayleigh flow: boundary-layer thickness delta(0.01 U) against t, "
@@ -643,7 +643,7 @@ def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
         for d in sorted({float(f"{d:.3g}") for d in theory}):
             ax.axhline(d, color="k", lw=1.2, label=f"theory 3.6428 sqrt(nu t) = {d:.3g}")
         ax.set_xlabel(readable(x), fontsize=8)
-    panels[0][0].set_ylabel("delta at the last sample (h)")
+    panels[0][0].set_ylabel("delta at the last sample (scene units)")
     _key_legend(fig, panels, enc)
     _save(fig, out / "fig13_delta_f.png")
     return [("fig13_delta_f.png", "Rayleigh flow: delta(0.01 U) at the last sample against the "

@@ -2,8 +2,8 @@
 
 A study's directory (sphlab.study.store documents it) holds one run directory per run under
 ``runs/``; ``sphlab run --out DIR`` writes one run directory at DIR. A run directory is
-sphlab.output's; every file in it is written to ``.<name>.<random>.tmp`` and renamed into
-place, and a study's run is written to ``runs/.<id>.tmp-<host>-<pid>`` and renamed to
+sphlab.output's; every file in it is written to ``.<name>.<random>.tmp<suffix>``
+(sphlab.output.is_temporary) and renamed into place, and a study's run is written to ``runs/.<id>.tmp-<host>-<pid>`` and renamed to
 ``runs/<id>`` when complete. Both kinds of temporary are what a killed process leaves behind,
 and :func:`clean_temporaries` removes them at the next start.
 """
@@ -21,6 +21,7 @@ TMP_MARK = ".tmp-"  # runs/.<id>.tmp-<host>-<pid>: a study's run being written
 # A previous run's files that a new run in the same directory may not rewrite (sphlab run).
 RUN_OUTPUTS = ("metrics.json", "traceback.txt", "snapshots/snap_[0-9]*.npz",
                "snapshots/snap_[0-9]*.vtu", "snapshots/snapshots.pvd",
+               "snapshots/snap_[0-9]*.vtk",  # sphlab <= 0.3's snapshots
                "figures/profile_evolution.png")
 
 
@@ -54,8 +55,10 @@ def probe_writable(out: Path, flag: str = "--out") -> None:
 
 
 def clean_temporaries(run_dir: Path) -> int:
-    """Remove the ``.<name>.*.tmp`` files a killed writer left in a run directory (atomic_write's
-    temporaries: never a finished file); returns how many."""
+    """Remove the ``.<name>.<random>.tmp<suffix>`` files a killed writer left in a run
+    directory (atomic_path's temporaries: never a finished file); returns how many."""
+    from ..files import is_temporary
+
     n = 0
     for folder in (run_dir, run_dir / "snapshots", run_dir / "figures"):
         try:
@@ -63,7 +66,7 @@ def clean_temporaries(run_dir: Path) -> int:
         except OSError:
             continue
         for p in entries:
-            if p.name.startswith(".") and p.name.endswith(".tmp") and p.is_file():
+            if is_temporary(p.name) and p.is_file():
                 p.unlink(missing_ok=True)
                 n += 1
     return n

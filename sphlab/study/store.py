@@ -42,7 +42,7 @@ from .. import __version__
 from ..cache import package_source_key
 from ..errors import UserError
 from ..output import atomic_write
-from .layout import TMP_MARK
+from .layout import TMP_MARK, clean_temporaries
 
 
 def run_id(config: dict, version: str = __version__, code: dict | None = None) -> str:
@@ -227,8 +227,9 @@ class Store:
             raise UserError(f"{self.root}: is not empty and holds no study (no study.json); {hint}")
 
     def clean_stale(self) -> int:
-        """Remove half-written runs of an earlier, interrupted study (call with the lock held)."""
-        n = 0
+        """Remove half-written runs and files of an earlier, interrupted study (call with the
+        lock held)."""
+        n = clean_temporaries(self.root)
         if self.runs.exists():
             for p in self.runs.iterdir():
                 if p.name.startswith(".") and TMP_MARK in p.name:
