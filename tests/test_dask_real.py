@@ -28,8 +28,10 @@ BIN = Path(sys.executable).parent
 SPHLAB = BIN / "sphlab"
 TINY = {"scene.length": 6, "scene.height": 10, "run.t_end": 2, "scheme.relax_steps": 5,
         "run.snapshots": 0, "run.figures": False, "scene.fit_from": 0.5, "run.sample_every": 0.5}
+# what differs between any two processes by design: the clock, and the command line that
+# ran the run (a local worker records the study's, a dask worker its own)
 TIMING = ("wall_time_s", "compile_time_s", "relax_time_s", "loop_time_s", "setup_time_s",
-          "particle_steps_per_s")
+          "particle_steps_per_s", "command")
 
 
 def _stop(proc: subprocess.Popen) -> None:
