@@ -46,7 +46,12 @@ def _cmd_validate(args) -> int:
 
     problems = []
     for path in args.configs:
-        if _is_study(path):
+        try:
+            study = _is_study(path)
+        except UserError as exc:  # unreadable as either kind: say so and check the others
+            problems.extend(exc.problems)
+            continue
+        if study:
             problems.extend(_validate_study(path, args))
             continue
         try:
