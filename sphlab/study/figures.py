@@ -311,7 +311,9 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front (numbered)")
     names = _front_names(ok.iloc[front], groups, numeric_axes)
     for k, (c, e) in enumerate(zip(fc, fe), 1):  # numbers, named in the caption
-        ax.annotate(str(k), (c, e), xytext=(5, 3), textcoords="offset points", fontsize=7)
+        # alternately above-right and below-left: neighbours on a steep front do not overlap
+        ax.annotate(str(k), (c, e), xytext=(5, 3) if k % 2 else (-10, -11),
+                    textcoords="offset points", fontsize=7)
     ax.set_xscale("log")
     ax.set_yscale("log")
     for axis in (ax.xaxis, ax.yaxis):
