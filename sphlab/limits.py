@@ -43,8 +43,7 @@ def available_memory() -> int | None:
 
 
 def _count(scene, kernel) -> int:
-    p, nf, _ = scene.build(kernel, np.random.default_rng(0))
-    return len(p)
+    return len(scene.build(kernel, np.random.default_rng(0))[0])
 
 
 def _key(plugin) -> tuple:
@@ -81,7 +80,7 @@ def estimate(plugins: dict) -> tuple[int, int]:
     n = _estimate(_key(scene), _key(kernel))
     scheme = plugins.get("scheme")
     skin = scheme.skin if scheme is not None else 0.0
-    dx, dy = scene.lattice_spacing() if hasattr(scene, "lattice_spacing") else (scene.params.dx,) * 2
+    dx, dy = scene.lattice_spacing()
     neighbours = math.pi * (kernel.radius + skin) ** 2 / (dx * dy)
     return n, int(n * (_BYTES_PER_PARTICLE + _TABLE_BYTES_PER_NEIGHBOUR * neighbours))
 

@@ -62,7 +62,7 @@ def code_versions(config: dict) -> dict[str, str]:
     from ..registry import FAMILIES, registries
 
     regs = registries()
-    out = {"sphlab": f"{__version__} {_source_hash('sphlab')}"}
+    out = {"sphlab": f"{__version__} {package_source_key('sphlab')}"}
     used = []
     for family in FAMILIES:
         section = config.get(family)
@@ -74,7 +74,9 @@ def code_versions(config: dict) -> dict[str, str]:
     for group, name, cls in used:
         top = cls.__module__.partition(".")[0]
         dist = _distribution(group, name)
-        out[dist[0] if dist else top] = f"{dist[1] if dist else '?'} {_source_hash(top)}"
+        # the tree hash that also keys the compiled loops; once per process, so that a study's
+        # runs all see the code it started with
+        out[dist[0] if dist else top] = f"{dist[1] if dist else '?'} {package_source_key(top)}"
     return out
 
 
@@ -84,13 +86,6 @@ def _distribution(group: str, name: str) -> tuple[str, str] | None:
         if ep.name == name and ep.dist is not None:
             return ep.dist.name, ep.dist.version
     return None
-
-
-def _source_hash(top: str) -> str:
-    """The hash of a top-level module's Python sources (a package: every .py under it), once
-    per process, so that a study's runs all see the code it started with; the same hash that
-    keys the compiled loops (sphlab.cache.package_source_key)."""
-    return package_source_key(top)
 
 
 # An interrupted dask study leaves runs/.stop-<token>, which its tasks still running on the
