@@ -142,13 +142,18 @@ cases:
     base: configs/uniform_channel.yaml
     set:
       scheme: {name: edac, dt: 0.02}
+  # tvf's uniform channel at its own stable step, dt = 0.01 (docs/decisions.md, "tvf's time
+  # step in a uniform flow"): Adami's stress carries U (v~ - v), and v~ - v = dt/2 b, so the
+  # velocity noise that the first layer's sliding over the wall rows feeds grows with dt; at
+  # 0.02 the profile noise passes the monitor's 0.05 (t = 150), at 0.01 it stays under 0.038
+  # to t = 500 on seeds 0-2.
   - name: uniform_tvf
     base: configs/uniform_channel.yaml
     set:
-      scheme: {name: tvf, dt: 0.02}
-  # tvf's two transport corrections trade the channels (docs/decisions.md): Adami's stress
-  # (the default, above) ends the uniform channel unstable, the advective one (here) drags the
-  # parabolic channel; both rows, so that the table shows the trade.
+      scheme: {name: tvf, dt: 0.01}
+  # tvf's two transport corrections trade the channels (docs/decisions.md): at dt = 0.02
+  # Adami's stress (the default) ends the uniform channel unstable, the advective one (here)
+  # drags the parabolic channel; both rows, so that the table shows the trade.
   - name: channels_tvf_advective
     base: configs/uniform_channel.yaml
     grid:
