@@ -15,7 +15,7 @@ from sphlab.orientation.mean_flow import MeanFlowOrientation
 from sphlab.orientation.velocity import VelocityOrientation
 from sphlab.registry import registry
 from sphlab.state import State
-from tests.test_orientation import axis_error, patch, state as bare_state
+from tests.test_orientation import KERNEL, axis_error, patch, state as bare_state
 from tests.test_scheme_physics import PeriodicBox
 
 
@@ -115,8 +115,10 @@ def test_flattening_follows_the_local_speed_and_changes_slowly():
     """A shear flow u = y (zero on the centre line): circular where the flow stops, flat where
     it is fast, and each update moves a fraction by at most max_flatten_step."""
     rng = np.random.default_rng(2)
+    # the global rest speed alone (a shear's own velocity spread would raise the local one,
+    # which the tests at the end of this file check)
     strat = AdaptiveOrientation(AdaptiveOrientation.Params(
-        max_flatten_step=0.05, flatten_by_speed=True, smoothing_passes=1))
+        max_flatten_step=0.05, flatten_by_speed=True, smoothing_passes=1, noise_rest=0.0))
     st, frac = adaptive_state(lambda x, y: y, lambda x, y: 0 * x, rng)
     strat.initialize(st)
     y = st.p.y
@@ -167,3 +169,116 @@ def test_a_fluid_exactly_at_rest_keeps_its_axes_when_the_rest_speed_is_its_own(c
     st = bare_state(x, y, np.zeros(x.size), np.zeros(x.size), theta0.copy())
     cls(cls.Params(rest_speed_of="current", max_turn_deg=1.0)).update(st)
     assert axis_error(st.p.theta, theta0).max() < 1e-12
+
+
+# ---------------------------------------------------------------------------------------------
+# Turning with the streamline, and the local rest speed (issue 14's flow-agnostic strategy)
+
+def _turned(strat, vx, vy, theta0, dt, n=24, jitter=0.0, rng=None):
+    """The axes after one update a time dt after the first, on an n x n patch (lattice)."""
+    x, y = patch(rng or np.random.default_rng(0), n=n, jitter=jitter)
+    st = bare_state(x, y, vx(x, y), vy(x, y), theta0(x, y))
+    strat.update(st)  # the first update: no elapsed time, no turn
+    st.t = dt
+    strat.update(st)
+    interior = np.hypot(x, y) < 0.5 * (n - 1) - 2 * KERNEL.support  # full neighbourhoods
+    return st.p.theta, x, y, interior
+
+
+# no noise or speed scale in these flows: the rate's own law, eps -> 0
+EXACT = dict(noise_rest=0.0, rest_speed=1e-9, rest_speed_of="reference", smoothing_passes=1)
+
+
+def test_axes_turn_with_a_rigid_rotation_at_its_angular_velocity():
+    """v = omega (-y, x): every streamline is a circle run at omega, so its turning rate
+    kappa |u| is omega everywhere. On a lattice the mean velocity of a linear field and its
+    renormalised gradient are exact inside the patch: each axis along its streamline turns by
+    omega dt (inside the band, so the band adds nothing)."""
+    omega, dt = 0.05, 0.25
+    strat = AdaptiveOrientation(AdaptiveOrientation.Params(**EXACT))
+    theta, x, y, inner = _turned(strat, lambda x, y: -omega * y, lambda x, y: omega * x,
+                                 lambda x, y: np.arctan2(y, x) + np.pi / 2, dt)
+    expected = np.arctan2(y, x) + np.pi / 2 + omega * dt
+    assert inner.sum() > 50
+    assert axis_error(theta[inner], expected[inner]).max() < 1e-9
+
+
+def test_axes_turn_with_a_free_vortex_at_its_orbit_rate():
+    """v = Gamma / r along e_theta (the annulus's flow): turning rate |v| / r, to the
+    nonlinear field's discretisation error (kernel radius / r ~ 0.2 here)."""
+    gamma, dt = 2.0, 0.25
+    strat = AdaptiveOrientation(AdaptiveOrientation.Params(**EXACT))
+    centre = (-40.0, 0.0)  # the patch sits at r = 29-51 from the vortex's axis
+
+    def vel(x, y, comp):
+        rx, ry = x - centre[0], y - centre[1]
+        r2 = rx * rx + ry * ry
+        return (-ry if comp == 0 else rx) * gamma / r2
+
+    phi = lambda x, y: np.arctan2(y - centre[1], x - centre[0]) + np.pi / 2
+    theta, x, y, inner = _turned(strat, lambda x, y: vel(x, y, 0), lambda x, y: vel(x, y, 1),
+                                 phi, dt)
+    r = np.hypot(x - centre[0], y - centre[1])
+    turn = theta - phi(x, y)
+    turn -= np.pi * np.round(turn / np.pi)  # an axis is defined mod pi
+    assert np.abs(turn[inner] / (gamma / r[inner] ** 2 * dt) - 1.0).max() < 0.02
+
+
+def test_a_sheared_straight_flow_does_not_turn_its_axes():
+    """u = gamma y: straight streamlines, turning rate zero whatever the shear (a material
+    line along an axis at 10 degrees would turn at -gamma sin^2(10 deg))."""
+    strat = AdaptiveOrientation(AdaptiveOrientation.Params(**EXACT))
+    theta, x, y, inner = _turned(strat, lambda x, y: 0.1 * y + 1.0, lambda x, y: 0 * x,
+                                 lambda x, y: np.radians(3.0) + 0 * x, 0.25)
+    assert axis_error(theta[inner], np.radians(3.0)).max() < 1e-12
+
+
+def brute_variance(st, radius):
+    """<|v - v_bar|^2> with mean_flow's weights: Shepard over a and its fluid neighbours."""
+    p = st.p
+    rx = p.x[:, None] - p.x[None, :]
+    ry = p.y[:, None] - p.y[None, :]
+    w = (p.m / p.rho)[None, :] * np.vectorize(m4_shape)(2.0 / radius * np.hypot(rx, ry))
+    w /= w.sum(axis=1, keepdims=True)
+    ux, uy = w @ p.vx, w @ p.vy
+    return w @ (p.vx ** 2 + p.vy ** 2) - ux ** 2 - uy ** 2
+
+
+def test_local_velocity_variance_matches_brute_force_and_vanishes_in_a_uniform_flow():
+    from sphlab.orientation.adaptive import local_variance
+    rng = np.random.default_rng(5)
+    x, y = patch(rng)
+    st = bare_state(x, y, 1.0 + 0.03 * rng.standard_normal(x.size),
+                    0.03 * rng.standard_normal(x.size))
+    got = local_variance(st)
+    ref = brute_variance(st, KERNEL.support * KERNEL.params.h)
+    assert got == pytest.approx(ref, rel=1e-9, abs=1e-15)
+    assert np.median(got) > 1e-3  # noise of 0.03 a component: ~2 x 0.03^2 x (1 - 1/N)
+    st = bare_state(x, y, np.full(x.size, 0.6), np.full(x.size, 0.8))
+    assert local_variance(st).max() < 1e-15
+
+
+def test_velocity_noise_without_a_mean_flow_does_not_turn_the_axes():
+    """Fluid at rest but for velocity noise of 0.03 U a component (the corrector's, as ahead
+    of the Rayleigh flow's front). With the local rest speed, 2 sigma ~ 0.085 U, the smoothed
+    noise (~0.01 U) stays inside the band and the axes with full neighbourhoods turn only
+    with the noise's streamlines (measured rms 0.28-0.35 degrees after 20 updates, three
+    seeds). With the global rest speed alone (a tenth of the rms speed, 0.004 U) they follow
+    the noise beyond the band (rms 4.4-4.6 degrees). The patch's edge, no scene's, is left
+    out."""
+    rng = np.random.default_rng(6)
+    x, y = patch(rng, n=20)
+    inner = np.maximum(np.abs(x), np.abs(y)) < 9.5 - 2 * KERNEL.support
+    res = {}
+    for noise_rest in (2.0, 0.0):
+        strat = AdaptiveOrientation(AdaptiveOrientation.Params(noise_rest=noise_rest))
+        st = bare_state(x, y, np.zeros(x.size), np.zeros(x.size), np.zeros(x.size))
+        for k in range(20):
+            st.p.vx[:] = 0.03 * rng.standard_normal(x.size)
+            st.p.vy[:] = 0.03 * rng.standard_normal(x.size)
+            st.t = 0.25 * k
+            strat.update(st)
+        res[noise_rest] = np.degrees(st.p.theta[inner])
+    assert inner.sum() > 100
+    rms = {k: float(np.sqrt(np.mean(v ** 2))) for k, v in res.items()}
+    assert rms[2.0] < 1.0 and rms[0.0] > 2.5, rms

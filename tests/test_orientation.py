@@ -51,7 +51,8 @@ def state(x, y, vx, vy, theta=None, nf=None, kind=None, noslip=None, scene=None)
     period = np.zeros(2)
     scene = scene or SimpleNamespace(reference_speed=lambda: 1.0)  # U = 1, as in every scene
     return SimpleNamespace(p=p, nf=n if nf is None else nf, kernel=KERNEL, scene=scene,
-                           period=period, nl=build(x, y, np.zeros(2), period, KERNEL.radius))
+                           period=period, nl=build(x, y, np.zeros(2), period, KERNEL.radius),
+                           t=0.0)
 
 
 def strategy(cls, **params):
