@@ -1,7 +1,8 @@
 """Orientation strategies: the direction of each fluid particle's kernel major axis.
 
 A strategy fills ``particles.theta`` (the major axis's angle from x) once per time step, before
-the corrector; it sees the particles, the current neighbour list and the scene. Only elliptic
+the corrector; it sees the particles, the current neighbour list, the scene and the time
+``state.t`` (a strategy that turns axes at a rate needs the time since its last update). Only elliptic
 kernels care; for a circular kernel every strategy is equivalent.
 """
 

@@ -77,9 +77,9 @@ class AdaptiveParams(RestSpeedParams):
     corotate: bool = Field(True, description="turn each axis at the turning rate of the "
                                              "smoothed flow's streamline before the dead band")
     # 2: the mean of ~N neighbours' noise is ~sigma / sqrt(N), so a mean flow below 2 sigma is
-    # mostly noise near a flow's front. Measured (Rayleigh, f = 0.6, h = spacing, seed 0): 0 and
-    # 1 leave no diffusion profile / nu_eff 0.840 (axes 15-24 degrees off at the front), 2
-    # gives 0.915 (fixed axes 0.919).
+    # mostly noise near a flow's front. Measured (Rayleigh, f = 0.6, h = spacing, seed 0, with
+    # the streamline turn): nu_eff / nu 0.843 at 0, 0.840 at 1, 0.915 at 2 (fixed axes 0.919);
+    # without the turn and at 0, no diffusion profile.
     noise_rest: float = Field(2.0, ge=0, le=10,
                               description="a mean flow slower than this times the local rms of "
                                           "v - u_bar counts as rest (0: off)")
