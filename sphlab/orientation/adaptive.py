@@ -25,11 +25,11 @@ the scene (issue 14's flow-agnostic strategy; measured in docs/results.md).
   turning it does): circular where the flow stops. Off by default: it made the channel worse
   (the near-wall fluid then carries the circular kernel's viscosity).
 
-Measured (docs/results.md, "Open problems of the elliptic kernel"; seed 0, t = 400): nu_num
-of the parabolic channel (f = 0.4) 0.0196 against the fixed axis's 0.0185, of the annulus
-(f = 0.6) 0.0068 against the analytic axes' 0.0069; Rayleigh flow (f = 0.6, h = 1.3) nu_eff /
-nu 1.057 against the fixed axis's 1.051. Without the two additions (sphlab <= 0.6): 0.0235,
-0.0122 and, at h = spacing, no diffusion profile.
+Measured (docs/flow_agnostic/, docs/results.md "Open problems of the elliptic kernel"; means
+over seeds 0-2, t = 400): nu_num of the parabolic channel (f = 0.4) 0.0196 against the fixed
+axis's 0.0189, of the annulus (f = 0.6) 0.0070 against the analytic axes' 0.0071; the Rayleigh
+flow (f = 0.6, h = 1.3) nu_eff / nu 1.058 against the fixed axis's 1.051. Without the two
+additions (sphlab <= 0.6, seed 0): 0.0235, 0.0122 and, at h = spacing, no diffusion profile.
 """
 
 from __future__ import annotations
