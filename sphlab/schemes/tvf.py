@@ -34,8 +34,11 @@ def tvf_pressure(rho, rho0, p0, n, pr):
 
 class TVFParams(TransportParams):
     # conservative (Adami et al. 2013's own): the advective form keeps tvf's uniform channel
-    # (unstable at t = 150 with it) but drags its parabolic channel (mean velocity -22 % by
-    # t = 2400, against a diffusive profile with nu_num 0.072): docs/results.md.
+    # (unstable at t = 150 with it at dt = 0.02) but drags its parabolic channel (mean velocity
+    # -22 % by t = 2400, against a diffusive profile with nu_num 0.072): docs/results.md.
+    # dt: 0.02 (TransportParams) except in a uniform flow past resting slip walls, where Adami's
+    # stress feeds the walls' O(U dt) velocity noise: 0.01 there (studies/paper.yaml's
+    # uniform_tvf; docs/decisions.md, "tvf's time step in a uniform flow").
     pass
 
 
