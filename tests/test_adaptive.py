@@ -205,7 +205,7 @@ def test_axes_turn_with_a_rigid_rotation_at_its_angular_velocity():
 
 def test_axes_turn_with_a_free_vortex_at_its_orbit_rate():
     """v = Gamma / r along e_theta (the annulus's flow): turning rate |v| / r, to the
-    nonlinear field's discretisation error (kernel radius / r ~ 0.2 here)."""
+    nonlinear field's discretisation error (measured 2e-5 of the rate at r = 29-51)."""
     gamma, dt = 2.0, 0.25
     strat = AdaptiveOrientation(AdaptiveOrientation.Params(**EXACT))
     centre = (-40.0, 0.0)  # the patch sits at r = 29-51 from the vortex's axis
@@ -221,12 +221,12 @@ def test_axes_turn_with_a_free_vortex_at_its_orbit_rate():
     r = np.hypot(x - centre[0], y - centre[1])
     turn = theta - phi(x, y)
     turn -= np.pi * np.round(turn / np.pi)  # an axis is defined mod pi
-    assert np.abs(turn[inner] / (gamma / r[inner] ** 2 * dt) - 1.0).max() < 0.02
+    assert np.abs(turn[inner] / (gamma / r[inner] ** 2 * dt) - 1.0).max() < 1e-3
 
 
 def test_a_sheared_straight_flow_does_not_turn_its_axes():
     """u = gamma y: straight streamlines, turning rate zero whatever the shear (a material
-    line along an axis at 10 degrees would turn at -gamma sin^2(10 deg))."""
+    line along an axis at 3 degrees would turn at -gamma sin^2(3 deg), 7e-5 rad here)."""
     strat = AdaptiveOrientation(AdaptiveOrientation.Params(**EXACT))
     theta, x, y, inner = _turned(strat, lambda x, y: 0.1 * y + 1.0, lambda x, y: 0 * x,
                                  lambda x, y: np.radians(3.0) + 0 * x, 0.25)
