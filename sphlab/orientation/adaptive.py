@@ -26,9 +26,10 @@ the scene (issue 14's flow-agnostic strategy; measured in docs/results.md).
   (the near-wall fluid then carries the circular kernel's viscosity).
 
 Measured (docs/flow_agnostic/, docs/results.md "Open problems of the elliptic kernel"; means
-over seeds 0-2, t = 400): nu_num of the parabolic channel (f = 0.4) 0.0196 against the fixed
-axis's 0.0189, of the annulus (f = 0.6) 0.0070 against the analytic axes' 0.0071; the Rayleigh
-flow (f = 0.6, h = 1.3) nu_eff / nu 1.058 against the fixed axis's 1.051. Without the two
+over seeds 0-2, t = 400): nu_num (the 1-D diffusion fit) of the parabolic channel (f = 0.4)
+0.0196 against the fixed axis's 0.0189, of the annulus (f = 0.6) 0.0070 against the analytic
+axes' 0.0071; the Rayleigh flow (f = 0.6, h = 1.3) nu_eff / nu by the free erfc fit 1.058
+against the fixed axis's 1.051. Without the two
 additions (sphlab <= 0.6, seed 0): 0.0235, 0.0122 and, at h = spacing, no diffusion profile.
 """
 
@@ -119,11 +120,11 @@ def corotated_axes(x, y, ux, uy, m, rho, kind, noslip, table, counts, period, nf
         theta[a] = t - math.pi * math.floor(t / math.pi + 0.5)
 
 
-def local_variance(state) -> np.ndarray:
+def local_variance(state, mean=None) -> np.ndarray:
     """<|v - v_bar|^2> over each fluid particle's disc, with mean_flow's weights and partners
-    (v_bar the one-pass mean velocity)."""
+    (v_bar the one-pass mean velocity, ``mean`` if given)."""
     p, k, nf = state.p, state.kernel, state.nf
-    ux, uy = mean_flow_of(state, 1)
+    ux, uy = mean if mean is not None else mean_flow_of(state, 1)
     sq = p.vx * p.vx + p.vy * p.vy
     mean_sq, unused = np.empty(nf), np.empty(nf)
     mean_velocity(p.x, p.y, sq, np.zeros_like(sq), p.m, p.rho, p.kind, p.noslip, state.nl.table,
@@ -151,8 +152,9 @@ class AdaptiveOrientation(TurnLimited, Orientation):
 
     def update(self, state) -> None:
         prm, nf = self.params, state.nf
-        ux, uy = mean_flow_of(state, prm.smoothing_passes)
-        eps2 = self.rest_speeds2(state)
+        once = mean_flow_of(state, 1)  # the first smoothing pass, and the variance's mean
+        ux, uy = mean_flow_of(state, prm.smoothing_passes - 1, start=once)
+        eps2 = self.rest_speeds2(state, once)
         # the time since the last update: the turn is a rate times it (0 at the first update)
         elapsed, self._t_last = state.t - getattr(self, "_t_last", state.t), state.t
         if prm.corotate and elapsed > 0.0:
@@ -171,11 +173,12 @@ class AdaptiveOrientation(TurnLimited, Orientation):
         step = prm.max_flatten_step if prm.max_turn_deg is not None else 1.0
         flat[:nf] += np.clip(target - flat[:nf], -step, step)
 
-    def rest_speeds2(self, state) -> np.ndarray:
+    def rest_speeds2(self, state, once) -> np.ndarray:
         """Each fluid particle's squared rest speed: the global one, or noise_rest times its
-        neighbourhood's velocity fluctuation where that is larger."""
+        neighbourhood's velocity fluctuation where that is larger (``once``: the one-pass mean
+        velocity)."""
         prm = self.params
         eps2 = np.full(state.nf, prm.rest_speed2(state))
         if prm.noise_rest > 0.0:
-            np.maximum(eps2, prm.noise_rest ** 2 * local_variance(state), out=eps2)
+            np.maximum(eps2, prm.noise_rest ** 2 * local_variance(state, once), out=eps2)
         return eps2

@@ -58,11 +58,15 @@ def axes_along(ux, uy, nf, eps2, use_prev, angle0, max_turn, theta):
                  angle0, max_turn)
 
 
-def mean_flow_of(state, passes: int = 1):
+def mean_flow_of(state, passes: int = 1, start=None):
     """The fluid's mean velocities (ux, uy) as :class:`MeanFlowOrientation` averages them;
-    ``passes`` > 1 averages the averages again (wall particles keep their own velocities)."""
+    ``passes`` > 1 averages the averages again (wall particles keep their own velocities).
+    ``start``: the fluid's (ux, uy) after an earlier pass, averaged ``passes`` more times."""
     p, k, nf = state.p, state.kernel, state.nf
     vx, vy = p.vx, p.vy
+    if start is not None:
+        ux, uy = start
+        vx, vy = np.concatenate([ux, p.vx[nf:]]), np.concatenate([uy, p.vy[nf:]])
     for _ in range(passes):
         ux, uy = np.empty(nf), np.empty(nf)
         mean_velocity(p.x, p.y, vx, vy, p.m, p.rho, p.kind, p.noslip, state.nl.table,
