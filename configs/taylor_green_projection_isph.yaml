@@ -1,20 +1,23 @@
 # The Taylor-Green vortex (configs/taylor_green.yaml) with projection ISPH: circular M4
-# kernel, Re = U L / nu = 100 at 50 x 50 particles, t = 250 (five eddy turnovers L / U).
-# dt = 0.1 is under the CFL bound 0.25 h / U = 0.25 and the viscous bound
-# 0.125 h^2 / nu = 0.25. The pressure is solved each step from the velocity, so no initial
-# pressure field is needed and there is no acoustic start-up; in the periodic box it is
-# defined up to a constant, fixed at a zero fluid mean plus the background below.
-# Measured: decay 1.82 nu, early loss 0.27 (without shifting 1.59 and 0.53).
+# kernel at h = 1.3 dx, Re = U L / nu = 100 at 50 x 50 particles, t = 250 (five eddy
+# turnovers L / U), from the scene's glass start. dt = 0.1 is under the CFL bound
+# 0.25 h / U = 0.325 and the viscous bound 0.125 h^2 / nu = 0.42. The pressure is solved
+# each step from the velocity, so no initial pressure field is needed and there is no
+# acoustic start-up; in the periodic box it is defined up to a constant (zero fluid mean),
+# which the difference gradient does not see. The setting is the Rayleigh config's
+# (configs/rayleigh_projection_isph.yaml); why each choice, docs/decisions.md.
 scene:
   name: taylor_green
 scheme:
   name: projection_isph
   dt: 0.1
-  shift: 2.0            # Lind et al. particle shifting, D = 2 h |v| dt (halves the early loss)
-  background: 1.0       # + rho0 U^2: the vortex's -0.5 rho0 U^2 would put the symmetric
-                        # gradient in tension (0: the lattice collapses by t = 3.5-6)
+  position_update: midpoint  # PPE at x^n + dt v^n / 2, move by dt (v^n + v^(n+1)) / 2
+  gradient: difference  # blind to the pressure's constant: no background force on disorder
+  background: 0.0       # (the symmetric gradient needs >= 0.5 here, and reads it as viscosity)
+  shift: 2.0            # Lind et al. particle shifting, D = 2 h |v| dt: the only regulariser
 kernel:
   name: m4
+  h: 1.3                # 20 neighbours on the square lattice for the Laplacian (h = dx: 8)
 viscosity:
   name: morris
   nu: 0.5

@@ -4,6 +4,10 @@
 # without the exact pressure field, so an acoustic start-up comes with it.
 scene:
   name: taylor_green
+  # The glass start's displacement: at the default 0.45 the closest pairs put the first
+  # relaxation step's acceleration above the force bound (dt = 0.02 needs |a| < 156; 175-343
+  # measured at 0.35-0.45, seed 0); 0.3 stays under it (seeds 0-2).
+  glass_jitter: 0.3
 scheme:
   name: wcsph
   dt: 0.02

@@ -61,7 +61,8 @@ class StabilityMonitor:
         self.rho0 = rho0  # the scheme's target density, known once it is prepared
 
     def every_step(self, st) -> None:
-        vx, vy = st.p.vx[: st.nf], st.p.vy[: st.nf]
+        fx, fy = st.scene.frame()  # speeds in the frame the flow is set in
+        vx, vy = st.p.vx[: st.nf] - fx, st.p.vy[: st.nf] - fy
         v2 = float(np.max(vx * vx + vy * vy)) if st.nf else 0.0
         if not np.isfinite(v2) or not np.all(np.isfinite(st.p.x[: st.nf])):
             raise Unstable(f"non-finite velocity or position at step {st.step} (t = {st.t:g})")

@@ -68,6 +68,11 @@ def assemble(cfg, sizes: bool = True):
         if name in why:
             problems.append(f"{family}.name: {name!r} cannot be used with scheme "
                             f"{scheme.name!r}: {why[name]}")
+    scene = plugins.get("scene")
+    frame = getattr(getattr(scene, "params", None), "frame_velocity", 0.0)
+    if frame and not getattr(scene, "boostable", False):
+        problems.append(f"scene.frame_velocity: {frame:g} is not allowed for scene "
+                        f"{scene.name!r}: it does not implement a moving frame; use 0")
     # The checks compute with the values: they run only once the values are finite.
     sound = not problems
     for family, plugin in (plugins.items() if sound else ()):
@@ -268,6 +273,10 @@ def _advance(cfg, scheme, st, plan, res, clock, monitor, progress) -> None:
     st.scene.initial_velocity(st.p, st.nf)
     st.orientation.initialize(st)
     st.update_tensor()
+    # at rest: a relaxation that kept the flow's velocity would stir the lattice with it (and
+    # with the frame's velocity), so the relaxed particles would depend on U and the frame
+    st.p.vx[: st.nf] = 0.0
+    st.p.vy[: st.nf] = 0.0
     _relax(scheme, st, getattr(scheme.params, "relax_steps", 0), clock)
     st.scene.initial_velocity(st.p, st.nf)
     _record(st, scheme, res, U)
@@ -318,6 +327,8 @@ def _finish(res, record, monitor) -> None:
     if res.timeseries:
         for probe in res.probes:
             res.metrics.update(probe.summary(res.timeseries, record.state))
+        for probe in res.probes:
+            res.metrics.update(probe.annotate(res.metrics, record.state))
         res.metrics["noise_final"] = res.timeseries[-1]["noise"]
 
 

@@ -252,8 +252,12 @@ def test_taylor_green_decays_at_the_exact_rate_from_the_exact_pressure():
     # decays at the exact rate 8 pi^2 nu / L^2 within 10 % (measured 0.976) and, starting from
     # the exact pressure, loses under 5 % in the first turnover beyond the viscous decay
     # (measured 0.6 %). Started from the equilibrium pressure instead (no centripetal balance
-    # at t = 0: an acoustic start-up), it loses more (measured 1.3 %).
-    over = [*QUIET, "scene.length=20", "viscosity.nu=0.2", "run.t_end=60", "run.sample_every=2"]
+    # at t = 0: an acoustic start-up), it loses more (measured 1.3 %). From the square
+    # lattice: edac's relaxation does not settle a glass (density error 0.025 after 400 steps),
+    # and the glass's own settling (early loss 0.042 from the scene's pressure, 0.038 from
+    # the equilibrium) hides the start-up this test is about.
+    over = [*QUIET, "scene.length=20", "viscosity.nu=0.2", "run.t_end=60", "run.sample_every=2",
+            "scene.start=lattice"]
     runs = {ip: simulate(load_config(str(CONFIGS / "taylor_green_edac.yaml"),
                                      [*over, f"scheme.initial_pressure={ip}"])).metrics
             for ip in ("scene", "equilibrium")}
@@ -360,3 +364,58 @@ def test_sound_wave_decays_at_the_rate_of_the_pressure_diffusion(alpha):
     # regulariser) and the fit's.
     measured, theory, half = acoustic_decay_rate(alpha)
     assert abs(measured - theory) < 0.02 * max(theory, half), (measured, theory)
+
+
+def rayleigh_small(background: float) -> dict:
+    """A small Rayleigh flow (10 x 20 spacings, the config's nu = 0.15, t = 75) at the given
+    background pressure: its metrics."""
+    cfg = load_config(str(CONFIGS / CONFIG),
+                      [*QUIET, "scene.length=10", "scene.height=20", "run.t_end=75",
+                       "run.sample_every=12.5", f"scheme.background={background}"])
+    return simulate(cfg).metrics
+
+
+def test_rayleigh_flux_falls_under_the_operator_moment_with_the_papers_background_pressure():
+    # Stokes' first problem: u = U erfc(y / 2 sqrt(nu t)), and the momentum above any plane in
+    # the fluid changes only by the viscous flux through it (the flux estimator, which needs no
+    # wall position). A scheme that adds no viscosity of its own reads the viscous operator's
+    # second moment on its particles (operator_moment). At p_b = rho0 c^2 (the paper's, the
+    # default) the push rearranges the layer's rows and the flux reads several % under the
+    # moment (issue 25, finding 6: 0.947 / 0.984 on the full flow); at 0.5 rho0 c^2 within
+    # 1.5 % (0.974 / 0.986), which the parabolic channel's density drift does not allow as a
+    # default (sphlab/schemes/edac.py).
+    weak, paper = rayleigh_small(0.5), rayleigh_small(1.0)
+    for m in (weak, paper):
+        assert m["status"] == "ok", m["status_reason"]
+    assert abs(weak["nu_flux_ratio"] / weak["operator_moment"] - 1) < 0.015, weak
+    assert paper["nu_flux_ratio"] / paper["operator_moment"] < weak["nu_flux_ratio"] / weak["operator_moment"] - 0.01
+
+
+@pytest.mark.parametrize("divergence", ["momentum", "transport"])
+def test_pressure_follows_the_summation_density_with_the_transport_divergence(divergence):
+    # The particles move with v~, so the summation density obeys drho_a/dt = sum_b m_b
+    # v~_ab . grad W exactly. With divergence: transport (and no pressure diffusion, alpha = 0)
+    # EDAC's dp/dt = rho_a c^2 sum_b V_b v~_ab . grad W is c^2 times that rate to O(delta rho):
+    # p tracks c^2 (rho - rho(0)). From rest, the background pressure alone rearranges the
+    # jittered box (by 6 % of rho in 10 steps); measured: the means agree to 0.1 %, the
+    # particles correlate at 0.98 (the O(delta rho) factor rho_a / rho_b and the midpoint rule
+    # part them as the steps add up). With the paper's div v the pressure never sees it (v
+    # stays exactly 0, so p stays exactly 0): the summation density is free to drift, nothing
+    # restores it (the density drift of edac's long runs, issue 25).
+    scheme, st = box("edac", alpha=0.0, divergence=divergence)
+    p, nf = st.p, st.nf
+    p.vx[:] = 0.0
+    p.vy[:] = 0.0
+    scheme.density(st, p.x, p.y)
+    rho0 = p.rho[:nf].copy()
+    for _ in range(10):
+        scheme.step(st)
+    scheme.density(st, p.x, p.y)
+    drho = p.rho[:nf] - rho0
+    dp = scheme.pressure[:nf] / scheme.c ** 2
+    assert np.max(np.abs(drho)) > 1e-2  # the background pressure did move the particles
+    if divergence == "momentum":
+        assert np.all(dp == 0.0) and max_speed(st) == 0.0
+    else:
+        assert abs(np.mean(dp) - np.mean(drho)) < 0.02 * abs(np.mean(drho)), (dp.mean(), drho.mean())
+        assert np.corrcoef(dp, drho)[0, 1] > 0.95

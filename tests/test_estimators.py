@@ -165,7 +165,7 @@ def test_taylor_green_early_loss_between_samples():
 
 def test_taylor_green_amplitude_of_the_initial_field():
     from sphlab.registry import registry
-    scene = TaylorGreen(TaylorGreenParams(length=20.0, jitter=0.0))
+    scene = TaylorGreen(TaylorGreenParams(length=20.0, jitter=0.0, start="lattice"))
     p, nf, _ = scene.build(registry("kernel").get("m4")(), np.random.default_rng(0))
     scene.initial_velocity(p, nf)
 

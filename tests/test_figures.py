@@ -224,3 +224,106 @@ def test_a_key_names_both_columns_when_they_share_a_value_name():
     handles, labels = figs.Encoding(firsts, ["case", "kernel.name"]).key()
     assert labels == ["case m4", "case elliptic", "case wcsph", "kernel m4", "kernel elliptic"]
     assert len(set(labels)) == len(labels) == len(handles)
+
+
+def _convergence_table() -> pd.DataFrame:
+    """A synthetic convergence study: two flows, three schemes, a dt sweep at dx = 1 and a dx
+    sweep with dt and h zipped to it; each flow's values in a range of its own, so that a
+    point tells which flow it came from."""
+    rows = []
+    base = {"rayleigh": 1.0, "taylor_green": 3.0}
+    for scene, b in base.items():
+        for k, (scheme, dt0) in enumerate([("density_homogenization", 0.25), ("wcsph", 0.02),
+                                           ("edac", 0.02)]):
+            for j, dt in enumerate([dt0, dt0 / 2, dt0 / 4]):
+                rows.append({"case": f"{scene}_{scheme}_dt", "scene.name": scene,
+                             "scheme.name": scheme, "scheme.dt": dt, "scene.dx": 1.0,
+                             "kernel.h": 1.0, "status": "ok" if (k, j) != (2, 2) else "unstable",
+                             "nu_eff_ratio": b + 0.1 * k + 0.2 * (dt / dt0) ** (k + 1)})
+            for j, dx in enumerate([1.0, 0.75, 0.5]):
+                rows.append({"case": f"{scene}_{scheme}_dx", "scene.name": scene,
+                             "scheme.name": scheme, "scheme.dt": dt0 * dx, "scene.dx": dx,
+                             "kernel.h": dx, "status": "ok",
+                             "nu_eff_ratio": b + 0.1 * k + 0.2 * dx ** 2})
+    df = pd.DataFrame(rows)
+    df["operator_moment"] = np.where(df["scheme.name"] == "wcsph", 0.97, np.nan)
+    df["run_id"] = [f"r{i:03d}" for i in range(len(df))]
+    df["seed"] = 0
+    return df
+
+
+def test_convergence_chart_one_flow_per_panel(tmp_path, checked, monkeypatch):
+    """The convergence chart against dt and against dx: drawn, readable, the reference slope
+    and nu exact named in its legend, and no panel holding points of two flows."""
+    from sphlab.study.spec import Figures
+
+    df = _convergence_table()
+    swept = ["scheme.dt", "scene.dx", "kernel.h", "seed"]
+    spec = Figures.model_validate({"convergence": [
+        {"x": "scheme.dt", "metric": "nu_eff_ratio", "order": 1, "cases": ["*_dt"]},
+        {"x": "scene.dx", "metric": "nu_eff_ratio", "order": 2, "cases": ["*_dx"]}]})
+    seen = {}
+    save = figs._save
+
+    def keep(fig, path):
+        values = {}
+        for ax in fig.axes:
+            ys = [y for line in ax.get_lines() if line.get_label() in set(df["scheme.name"])
+                  for y in np.asarray(line.get_ydata(), float)]
+            values[ax] = ys
+        seen[path.name] = (values, [t.get_text() for leg in fig.legends for t in leg.get_texts()],
+                           [ax.get_xscale() for ax in fig.axes], len(fig.axes))
+        save(fig, path)
+
+    monkeypatch.setattr(figs, "_save", keep)
+    drawn, problems = figs.draw_all(None, df, swept, spec, tmp_path)
+    assert not problems
+    names = {f for f, _ in drawn}
+    assert names == {"convergence_dt_nu_eff_ratio.png", "convergence_dx_nu_eff_ratio.png"}
+    assert not {f: p for f, p in checked.items() if p}
+    for name in names:
+        values, legend, scales, n_axes = seen[name]
+        assert n_axes == 4  # two flows x (value, error)
+        assert set(scales) == {"log"}
+        assert any("expected order" in lab and "^" in lab for lab in legend)  # the slope
+        assert any("operator_moment" in lab for lab in legend)  # the zero, where measured
+        assert "nu_eff = nu (exact)" in legend
+        assert {"density_homogenization", "edac", "wcsph"} <= set(legend)
+        tops = [ax for ax in values if ax.get_yscale() == "log" and ax.get_ylabel() != ""
+                or ax.get_title()]
+        for ax in tops:
+            ys = [y for y in values[ax] if y > 0.5]  # the value row (errors are below 0.5)
+            flows = {"rayleigh" if y < 2.5 else "taylor_green" for y in ys}
+            assert len(flows) <= 1, (name, ax.get_title(), flows)
+            if ys and ax.get_title():
+                assert flows == {ax.get_title()}
+    # the data behind the chart: each series one flow, dx's zipped dt and h no series of their own
+    from sphlab.study.spec import ConvergenceFigure
+
+    series = figs.convergence_series(df, swept, ConvergenceFigure(x="scene.dx", cases=["*_dx"]))
+    assert len(series) == 6
+    assert all(s["points"]["scene.name"].nunique() == 1 for s in series)
+    assert all(len(s["points"]) == 3 for s in series)
+
+
+def test_convergence_verdicts():
+    """The report's rule: flat, converges (to nu, to the operator's zero, elsewhere, with the
+    Richardson limit and order), diverges, undetermined and too few points."""
+    from sphlab.study.report import convergence_verdict
+
+    dt = [0.25, 0.125, 0.0625]
+    v = convergence_verdict(dt, [1.4, 1.2, 1.1])  # r = 1 + 1.6 dt: first order to nu
+    assert v["verdict"] == "converges to nu"
+    assert v["limit"] == pytest.approx(1.0) and v["order"] == pytest.approx(1.0, rel=1e-6)
+    dx = [1.0, 0.75, 0.5]
+    v = convergence_verdict(dx, [0.97 + 0.4 * x ** 2 for x in dx], zero=0.97)
+    assert v["verdict"].startswith("converges to its operator's zero")
+    assert v["limit"] == pytest.approx(0.97) and v["order"] == pytest.approx(2.0, rel=1e-6)
+    assert convergence_verdict(dt, [1.18, 1.36, 1.51])["verdict"].startswith("diverges")
+    v = convergence_verdict(dt, [0.984, 0.985, 0.983], zero=0.985)
+    assert v["verdict"].startswith("flat") and "operator's zero" in v["verdict"]
+    assert "not nu" in convergence_verdict(dt, [1.5, 1.3, 1.2])["verdict"]
+    assert convergence_verdict(dt[:2], [1.2, 1.1])["verdict"].startswith("undetermined")
+    assert convergence_verdict(dt, [1.455, 1.43, 1.363])["verdict"].startswith("approaches nu")
+    assert convergence_verdict(dt, [1.163, 1.127, 1.156])["verdict"].startswith("no convergence")
+    assert convergence_verdict([0.02], [1.0])["verdict"] == "too few finished runs"

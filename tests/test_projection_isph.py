@@ -1,6 +1,7 @@
 """Projection ISPH (sphlab.schemes.projection_isph) against independent references: the
 exact Laplacian of a quadratic field, the divergence the projection removes, conservation
-laws, uniform flow between slip walls, Stokes' first problem, and its documented bounds.
+laws, uniform flow between slip walls, Stokes' first problem, the order of the position
+update on an exact path, Taylor-Green at half the shipped time step, and its documented bounds.
 
 Every run here is small (a few hundred particles, a few hundred steps at most).
 """
@@ -196,10 +197,11 @@ def test_rest_stays_at_rest_and_a_plug_flow_slides_along_normal_only_walls():
     # the bit). A uniform flow between slip walls is an exact solution, and with the wall
     # model's projection in the divergence the corrugated normal-only wall compresses nothing:
     # without shifting the plug keeps its speed to the bit. Conventional (full) walls drag
-    # and shake it (measured 0.1 U, particles through the walls by step 100, the solver
-    # failing by step 145). The shifting moves particles where the packing is uneven, but
-    # carries no velocity in a uniform flow: its Taylor step sees the fluid's gradient (zero)
-    # and no slip wall's (whose particles carry no velocity the flow continues into).
+    # and shake it (measured at h = 1: 0.1 U, particles through the walls by step 100, the
+    # solver failing by step 145; at the shipped h = 1.3: 0.08 U by step 100). The shifting
+    # moves particles where the packing is uneven, but carries no velocity in a uniform flow:
+    # its Taylor step sees the fluid's gradient (zero) and no slip wall's (whose particles
+    # carry no velocity the flow continues into).
     moved, dev, rms = _plug(["scheme.shift=0"])
     assert not moved and dev == 0.0, dev
     moved, dev, rms = _plug(["scheme.shift=0", "wall_model.name=full"], steps=100)
@@ -214,7 +216,8 @@ def test_shifting_keeps_the_density_of_a_plug_flow_along_the_walls():
     # with their lattice volume m / rho0. With their own summation density (low in the outer
     # wall rows) it pushed the fluid off the walls all along the run: the mean density error
     # of this plug flow reached 0.054 at t = 150 (and 0.1, unstable, at t = 177); with the
-    # lattice volume it settles at 0.021-0.023 from t = 50 to 500 (measured).
+    # lattice volume it settles at 0.021-0.023 from t = 50 to 500 at h = 1, and reads 0.009 at
+    # t = 150 at the shipped h = 1.3 (measured).
     cfg = load_config(CONFIG, [*QUIET, "scene.name=uniform_channel", "viscosity.name=none",
                                "viscosity.nu=0", "run.t_end=150", "run.sample_every=50"])
     m = simulate(cfg).metrics
@@ -225,8 +228,9 @@ def test_shifting_keeps_the_density_of_a_plug_flow_along_the_walls():
 
 def test_short_rayleigh_run_recovers_a_large_nu():
     # nu = 0.5 is large against the scheme's numerical viscosity (nu_eff / nu = 0.98 at the
-    # paper's nu = 0.15, docs/results.md): the free erfc fit over t = 10..40 recovers nu
-    # within 10 % (as for density homogenisation and WCSPH), the surface fit within 10 %.
+    # paper's nu = 0.15 at h = 1, 0.99 at the shipped h = 1.3): the free erfc fit over
+    # t = 10..40 recovers nu within 10 % (as for density homogenisation and WCSPH), the
+    # surface fit within 10 % (measured at h = 1.3: 0.997 and 0.985).
     cfg = load_config(CONFIG, [*QUIET, "scene.length=8", "scene.height=24", "viscosity.nu=0.5",
                                "run.t_end=40", "run.sample_every=10", "scene.fit_from=10"])
     m = simulate(cfg).metrics
@@ -248,15 +252,22 @@ def test_a_solver_that_cannot_converge_ends_the_run_as_unstable():
 
 def test_time_steps_above_the_bounds_are_refused():
     # Rayleigh: U = 1, h = 1: CFL 0.25 h / U = 0.25; nu = 0.15: viscous 0.125 / 0.15 = 0.833.
-    _state(["scheme.dt=0.2499"])
+    h1 = ["kernel.h=1.0"]
+    _state([*h1, "scheme.dt=0.2499"])
     with pytest.raises(UserError) as err:
-        _state(["scheme.dt=0.2501"])
+        _state([*h1, "scheme.dt=0.2501"])
     assert "scheme.dt" in str(err.value) and "CFL" in str(err.value)
     with pytest.raises(UserError, match="viscous"):
-        _state(["scheme.dt=0.2", "viscosity.nu=1.0"])  # 0.125 / 1 < 0.2 < 0.25
+        _state([*h1, "scheme.dt=0.2", "viscosity.nu=1.0"])  # 0.125 / 1 < 0.2 < 0.25
     # the elliptic kernel's minor axis sets the bound: beta = sqrt(0.4) at f = 0.6
     with pytest.raises(UserError, match="CFL"):
-        _state(["scheme.dt=0.2", "kernel.name=elliptic", "kernel.f=0.6"])
+        _state([*h1, "scheme.dt=0.2", "kernel.name=elliptic", "kernel.f=0.6"])
+    # the shipped h = 1.3: CFL 0.325; viscous 0.125 h^2 / nu = 0.211 at nu = 1
+    _state(["scheme.dt=0.3249"])
+    with pytest.raises(UserError, match="CFL"):
+        _state(["scheme.dt=0.3251"])
+    with pytest.raises(UserError, match="viscous"):
+        _state(["scheme.dt=0.3", "viscosity.nu=1.0"])
 
 
 def test_ppe_matrix_rows_are_the_pair_rows_with_an_elliptic_kernel():
@@ -277,3 +288,78 @@ def test_ppe_matrix_rows_are_the_pair_rows_with_an_elliptic_kernel():
     assert K.indptr[-1] == n + counts.sum()
     assert K.indices.min() >= 0 and K.indices.max() < n
     assert abs(K - K.T).max() < 1e-12 * abs(K).max()
+
+
+class ForcedBox(PeriodicBox):
+    """The periodic box on its square lattice at rest, pushed by the uniform force
+    g(t) = g0 (cos t, sin t): the predictor adds each step's exact impulse, so the velocities
+    at the step ends are exact, and a uniform velocity has no divergence (the pressure is
+    zero): the path's error is the position update's own. Exact path from x0:
+    x - x0 = g0 (1 - cos t), y - y0 = g0 (t - sin t)."""
+
+    name = "isph_forced_box_test"
+    jitter = 0.0
+    g0 = 0.1
+
+    def build(self, kernel, rng):
+        p, nf, domain = super().build(kernel, rng)
+        p.vx[:] = 0.0
+        p.vy[:] = 0.0
+        return p, nf, domain
+
+    def predictor(self, st, vx, vy, dt):
+        t, g = st.t, self.g0
+        vx += g * (np.sin(t + dt) - np.sin(t))
+        vy += g * (np.cos(t) - np.cos(t + dt))
+
+
+def _forced_path_error(dt, T, mode):
+    scene = ForcedBox()
+    cls = registry("scheme").get("projection_isph")
+    scheme = cls(cls.Params(dt=dt, shift=0.0, position_update=mode))
+    visc = registry("viscosity").get("none")
+    st = State.from_plugins(dict(scene=scene, kernel=registry("kernel").get("m4")(),
+                                 viscosity=visc(visc.Params()),
+                                 wall_model=registry("wall_model").get("normal_only")(),
+                                 orientation=registry("orientation").get("fixed")(),
+                                 scheme=scheme), rng=np.random.default_rng(3))
+    scheme.prepare(st)
+    x0, y0 = st.p.x.copy(), st.p.y.copy()
+    for _ in range(int(round(T / dt))):
+        scheme.step(st)
+    assert st.t == pytest.approx(T)
+    L, g = float(scene.n), scene.g0
+    ex, ey = g * (1 - np.cos(T)), g * (T - np.sin(T))
+    dx = (st.p.x - x0 - ex + L / 2) % L - L / 2
+    dy = (st.p.y - y0 - ey + L / 2) % L - L / 2
+    return float(np.max(np.hypot(dx, dy)))
+
+
+@pytest.mark.parametrize("mode", ["trapezoid", "midpoint", "predictor"])
+def test_centred_position_update_is_second_order(mode):
+    # Given exact velocities at the step ends, x^(n+1) = x^n + dt (v^n + v^(n+1)) / 2 is the
+    # trapezoid rule (error ~ dt^2): halving dt divides the path's error by 4, where the
+    # first-order x^(n+1) = x^n + dt v^(n+1) (the right-end rule, error ~ dt) divides it by 2.
+    T = 6.4  # one turn of the force and a little more: 64 and 128 steps
+    e1, e2 = _forced_path_error(0.1, T, mode), _forced_path_error(0.05, T, mode)
+    assert 3.6 < e1 / e2 < 4.4, (e1, e2, e1 / e2)
+    f1, f2 = _forced_path_error(0.1, T, "euler"), _forced_path_error(0.05, T, "euler")
+    assert 1.8 < f1 / f2 < 2.2, (f1, f2, f1 / f2)
+    assert e1 < 0.1 * f1, (e1, f1)  # not vacuous: the centred update is the better one
+
+
+TG_CONFIG = str(Path(__file__).resolve().parents[1] / "configs"
+                / "taylor_green_projection_isph.yaml")
+
+
+def test_shipped_taylor_green_setting_is_stable_at_half_the_time_step():
+    # A small box (20 x 20, Re = 100 as shipped: nu = U L / 100) at dt = 0.05, half the
+    # shipped dt, over two eddy turnovers: the run ends 'ok' and its decay rate is within
+    # 10 % of the operator's own zero times nu (measured at L = 25: 0.978 nu_eff / nu against
+    # operator_moment 0.972 at dt = 0.05; 0.968 / 0.971 at dt = 0.1).
+    cfg = load_config(TG_CONFIG, [*QUIET, "scene.length=20", "viscosity.nu=0.2",
+                                  "scheme.dt=0.05", "run.t_end=40", "run.sample_every=2"])
+    m = simulate(cfg).metrics
+    assert m["status"] == "ok", m["status_reason"]
+    ratio = m["nu_decay"] / 0.2
+    assert abs(ratio / m["operator_moment"] - 1) < 0.10, (ratio, m["operator_moment"])

@@ -28,6 +28,11 @@ class Diagnostic(Plugin):
         diagnostic's keys in each) and the final state."""
         return {}
 
+    def annotate(self, metrics: dict, st) -> dict:
+        """Metrics derived from the run's others (the scene's measures and every summary),
+        once all of them are in; default none."""
+        return {}
+
 
 _DIAGNOSTICS: Registry | None = None
 

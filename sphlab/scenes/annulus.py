@@ -138,6 +138,19 @@ class Annulus(Scene):
         """Azimuthal: the free vortex's streamlines are the circles about the origin."""
         return np.arctan2(y, x) + 0.5 * np.pi
 
+    def shear_axes(self, x, y):
+        """Shear across the rings (radial), flow along them (azimuthal)."""
+        r = np.hypot(x, y)
+        cr = np.divide(x, r, out=np.ones_like(r), where=r > 0.0)
+        sr = np.divide(y, r, out=np.zeros_like(r), where=r > 0.0)
+        return cr, sr, -sr, cr
+
+    def planes(self, st, values):
+        nf, p = st.nf, st.p
+        edges = bin_edges(self.params.r_in, self.params.r_out, self._dr()[1])
+        centers, mean, _ = bin_profile(np.hypot(p.x[:nf], p.y[:nf]), values, edges)
+        return centers, mean
+
     def profile(self, st):
         nf, p = st.nf, st.p
         r, ut = azimuthal_velocity(p.x[:nf], p.y[:nf], p.vx[:nf], p.vy[:nf], 0.0, 0.0)

@@ -10,7 +10,7 @@ initial velocity. docs/plugins.md walks through writing one.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, ClassVar
+from typing import Any, Callable, ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
@@ -62,6 +62,35 @@ class SceneParams(Params):
     dx: float = Field(1.0, gt=0, description="initial particle spacing")
     # Random displacement of the initial lattice, as a fraction of dx, before relaxation.
     jitter: float = Field(0.05, ge=0, lt=0.5, description="lattice jitter (fraction of dx)")
+    # A Galilean boost: a uniform velocity along x added to the fluid and to every wall at
+    # t = 0. Profiles and measures are taken in the frame moving with it, so a scheme that is
+    # Galilean invariant reads the same at every value (only scenes with ``boostable``).
+    frame_velocity: float = Field(0.0, description="uniform velocity along x of the frame "
+                                  "the flow is set in (fluid and walls)")
+
+
+class PeriodicSceneParams(SceneParams):
+    """The start of a wall-free periodic scene (the Taylor-Green box): from the jittered
+    lattice (``start: lattice``, displaced by ``jitter``), or from a glass (``start: glass``):
+    the lattice displaced by ``glass_jitter`` (a large fraction of dx, in place of ``jitter``),
+    which the scheme's own relaxation at rest (``scheme.relax_steps``) then settles into a
+    disordered distribution of uniform density. A square lattice in a shear flow reorganises
+    under the first strain (a transient in the measured decay); a relaxed glass has no lattice
+    to lose. :func:`start_jitter` gives the displacement a scene builds with."""
+
+    start: Literal["lattice", "glass"] = Field(
+        "lattice", description="initial particles: jittered lattice, or a glass (the lattice "
+        "displaced by glass_jitter, then relaxed)")
+    glass_jitter: float = Field(0.45, ge=0, lt=0.5, description="lattice displacement of a "
+                                "glass start before the relaxation (fraction of dx)")
+
+
+def start_jitter(params) -> float:
+    """The uniform displacement of the initial lattice (a fraction of dx, on each axis) before
+    the relaxation: ``glass_jitter`` for a glass start, ``jitter`` otherwise."""
+    if getattr(params, "start", "lattice") == "glass":
+        return float(params.glass_jitter)
+    return float(params.jitter)
 
 
 class Scene(Plugin):
@@ -79,6 +108,14 @@ class Scene(Plugin):
     monitor_defaults: ClassVar[dict] = {}
     # The walls, set by build (fluid particles come first, walls after, grouped by wall).
     walls: tuple = ()
+    # Whether the scene implements ``scene.frame_velocity`` (its flow, walls, profile and
+    # measures in the moving frame); a scene that does not refuses a non-zero value.
+    boostable: ClassVar[bool] = False
+
+    def frame(self) -> tuple[float, float]:
+        """The velocity (vx, vy) of the frame the flow is set in (``scene.frame_velocity``):
+        what the profile, the measures and the stability monitor subtract."""
+        return float(getattr(self.params, "frame_velocity", 0.0)), 0.0
 
     def build(self, kernel, rng: np.random.Generator):
         """(particles with fluid first, number of fluid particles, domain); sets
@@ -123,6 +160,24 @@ class Scene(Plugin):
     def profile(self, st) -> tuple[np.ndarray, np.ndarray]:
         """Bin centres and the binned streamwise (or azimuthal) velocity of the fluid."""
         raise NotImplementedError
+
+    def shear_axes(self, x: np.ndarray, y: np.ndarray) -> tuple:
+        """(sx, sy, ex, ey) at each (x, y): unit vectors of the flow's shear direction s and of
+        its flow direction e, along which the viscous operator's second moment is measured
+        (:mod:`sphlab.diagnostics.operator_moment`). Default: shear across y, flow along x."""
+        zero, one = np.zeros_like(x, dtype=float), np.ones_like(x, dtype=float)
+        return zero, one, one, zero
+
+    def viscous_mode(self, st) -> tuple | None:
+        """A smooth velocity field of the whole scene and its exact Laplacian, (vx, vy, lx, ly)
+        for every particle, on which the operator is measured instead of the quadratic of
+        :meth:`shear_axes` (a periodic box's own mode, which has no quadratic); default None."""
+        return None
+
+    def planes(self, st, values: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        """(centres, means) of a fluid-particle field binned as :meth:`profile` bins the
+        velocity (the channels' planes); default None: the scene has no planes."""
+        return None
 
     def escaped(self, st) -> int:
         """Number of fluid particles that left the fluid region through a wall."""

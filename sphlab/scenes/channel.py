@@ -3,6 +3,12 @@
 Fluid fills 0 <= y <= H, periodic in x over ``length``; wall particles sit in rows below y = 0
 and above y = H, half a spacing from the wall surface, as many rows as the kernel's support needs.
 The wall surface (y = 0, y = H) is the plane halfway between the wall row and the first fluid row.
+
+A scene that sets ``boostable`` takes ``scene.frame_velocity`` Uf (a Galilean boost along x):
+both walls move at Uf on top of their own velocity (their particles drift with it and wrap
+around the periodic length; the plane walls' normals do not change), and the profile is the
+velocity in the frame moving at Uf (vx - Uf), so the measures read in that frame too. The
+scene's ``initial_velocity`` adds Uf to the fluid.
 """
 
 from __future__ import annotations
@@ -68,19 +74,41 @@ class ChannelScene(Scene):
         p.m[:] = dx * dy
         p.rho[:] = 1.0
         nf, n = fluid.x.size, len(p)
-        self.walls = (Wall("bottom", slice(nf, nf + nb), self.bottom_noslip, self.bottom_velocity),
-                      Wall("top", slice(nf + nb, n), self.top_noslip))
+        self.walls = (Wall("bottom", slice(nf, nf + nb), self.bottom_noslip,
+                           self._in_frame(self.bottom_velocity)),
+                      Wall("top", slice(nf + nb, n), self.top_noslip, self._in_frame(None)))
         domain = Domain((0.0, -rows * dy), (L, H + rows * dy), (True, False))
         return p, nf, domain
+
+    def _in_frame(self, velocity):
+        """A wall's velocity(t0, t1) with the frame's velocity added (``scene.frame_velocity``);
+        unchanged (None: at rest) when the frame is at rest."""
+        ux, uy = self.frame()
+        if ux == 0.0 and uy == 0.0:
+            return velocity
+        if velocity is None:
+            return lambda t0, t1: (ux, uy)
+
+        def moving(t0, t1):
+            vx, vy = velocity(t0, t1)
+            return vx + ux, vy + uy
+        return moving
 
     def streamline_angle(self, x, y):
         """The channels' flows run along x."""
         return np.zeros(np.shape(x))
 
     def profile(self, st):
+        """Bin centres and the binned vx - Uf: the streamwise velocity in the flow's frame."""
         nf = st.nf
         edges = bin_edges(0.0, self.params.height, self._grid()[3])
-        centers, mean, _ = bin_profile(st.p.y[:nf], st.p.vx[:nf], edges)
+        centers, mean, _ = bin_profile(st.p.y[:nf], st.p.vx[:nf] - self.frame()[0], edges)
+        return centers, mean
+
+    def planes(self, st, values):
+        nf = st.nf
+        edges = bin_edges(0.0, self.params.height, self._grid()[3])
+        centers, mean, _ = bin_profile(st.p.y[:nf], values, edges)
         return centers, mean
 
     def escaped(self, st) -> int:

@@ -9,17 +9,34 @@ alone, with no wall to place. The profile is the mode's amplitude across the box
 binned in y, each bin's mean of -2 u cos(k x) (A(t) sin(k y) for the exact field). At every
 sample the amplitude A(t) is the least-squares projection of that profile on sin(k y).
 
-Metrics:
+Start: ``start: glass`` (the default) displaces the lattice by ``glass_jitter`` and lets the
+scheme's relaxation at rest settle it into a disordered, uniform distribution; ``start:
+lattice`` keeps the square lattice (displaced by ``jitter``), which reorganises under the
+vortex's first strain (scenes/base.py, PeriodicSceneParams).
+
+Frame: ``frame_velocity`` Uf adds a uniform velocity along x to the fluid at t = 0 (after the
+relaxation), u = Uf + u_TG(x - Uf t, y). The profile is taken in the co-moving frame: each
+particle's -2 (u - Uf) cos(k (x - Uf t)), the mode advected with the frame, so a Galilean
+invariant scheme reads the same A(t) at every Uf; the streamline direction the ``scene``
+orientation follows is the co-moving one.
+
+Metrics (b_fit: the fitted decay rate, -d log A / dt over the fit window):
 
     nu_eff, nu_eff_ratio, nu_excess   the decay rate of A over t >= ``fit_from`` (default one
                                       eddy turnover, L / U) until A falls below
                                       ``fit_min_amplitude`` A(0) (``decay_fit_until``):
-                                      nu_eff = b_fit L^2 / (8 pi^2) (nu_num if inviscid)
+                                      nu_eff = b_fit L^2 / (8 pi^2) (nu_num if inviscid);
+                                      nu_decay is the same number, given whatever the rms
     decay_fit_rms                     rms of log A about the fitted line (a decay that is not
                                       exponential is no viscosity: no nu_eff above fit_max_rms)
-    amplitude_loss_early              1 - A(L/U) / (A(0) e^(-b L / U)): the amplitude lost in
-                                      the first eddy turnover beyond the exact viscous decay
-                                      (a lattice reorganising under the strain)
+    nu_decay_early, nu_decay_late     the same fit on the early and on the late half (in time)
+                                      of the fit window, each given when its half holds at
+                                      least 3 samples: equal for an exponential decay; a decay
+                                      that is not exponential shows its rate per window
+    amplitude_loss_early              1 - A(L/U) / (A(0) e^(-b_fit L / U)): the amplitude lost
+                                      in the first eddy turnover beyond the run's own decay
+                                      rate (a lattice reorganising under the strain, an
+                                      acoustic start-up); with the fit, so not given without it
     amplitude_intercept               the fitted line at t = 0 over A(0): the same loss, read
                                       from the later decay
     mode_rms                          rms of a profile about A sin(k y), over A: how far the
@@ -35,17 +52,20 @@ homogenisation) start from their own equilibrium at rest and see an acoustic sta
 
 from __future__ import annotations
 
+from typing import ClassVar, Literal
+
 import numpy as np
 from pydantic import Field
 
 from ..diagnostics.profiles import bin_edges, bin_profile
 from ..particles import Particles
 from ..space import Domain
-from .base import Scene, SceneParams, periodic_length_problems, square_lattice
+from .base import (PeriodicSceneParams, Scene, periodic_length_problems, square_lattice,
+                   start_jitter)
 from .rayleigh import with_ratio
 
 
-class TaylorGreenParams(SceneParams):
+class TaylorGreenParams(PeriodicSceneParams):
     # Box side L in units of the paper's h: 50 gives PySPH's 50 particles per side at dx = 1.
     length: float = Field(50.0, gt=0, description="side L of the periodic box")
     u0: float = Field(1.0, gt=0, description="initial amplitude U")
@@ -56,6 +76,10 @@ class TaylorGreenParams(SceneParams):
     fit_min_amplitude: float = Field(0.05, gt=0, lt=1, description="end of the decay fit, A/A(0)")
     # An exponential decay fits log A to ~1e-3; a vortex breaking up departs by 0.1 and more.
     fit_max_rms: float = Field(0.05, gt=0, description="largest rms of log A read as nu")
+    # A glass: no square lattice to reorganise under the first strain (module docstring).
+    start: Literal["lattice", "glass"] = Field(
+        "glass", description="initial particles: jittered lattice, or a glass (the lattice "
+        "displaced by glass_jitter, then relaxed)")
 
 
 class TaylorGreen(Scene):
@@ -64,6 +88,7 @@ class TaylorGreen(Scene):
     Params = TaylorGreenParams
     default_t_end = 250.0  # five eddy turnovers L / U at L = 50, PySPH's t = 5
     default_sample_every = 5.0
+    boostable: ClassVar[bool] = True  # scene.frame_velocity: the module docstring's "Frame"
 
     @property
     def k(self) -> float:
@@ -77,16 +102,26 @@ class TaylorGreen(Scene):
         return d, d
 
     def check(self, plugins: dict) -> list[str]:
-        """The box must hold the neighbour search twice along each axis (minimum image)."""
-        return periodic_length_problems(self.params.length, plugins, "periodic box")
+        """The box must hold the neighbour search twice along each axis (minimum image); in a
+        moving frame the ``scene`` orientation needs the time (the mode is advected), which
+        the strategy does not give :meth:`streamline_angle`."""
+        problems = periodic_length_problems(self.params.length, plugins, "periodic box")
+        orientation = plugins.get("orientation")
+        if self.frame()[0] != 0.0 and getattr(orientation, "name", "") == "scene":
+            problems.append(f"scene.frame_velocity: {self.frame()[0]:g} cannot be used with "
+                            f"orientation 'scene': the streamlines move with the frame, and the "
+                            f"strategy does not pass the time to scene.streamline_angle; use "
+                            f"frame_velocity 0 or another orientation")
+        return problems
 
     def build(self, kernel, rng):
         prm, n = self.params, self._n()
         L = prm.length
         d = L / n
         x, y = square_lattice(0.0, L, n, 0.0, L, n)
-        x = (x + rng.uniform(-prm.jitter, prm.jitter, x.size) * d) % L
-        y = (y + rng.uniform(-prm.jitter, prm.jitter, y.size) * d) % L
+        jit = start_jitter(prm)
+        x = (x + rng.uniform(-jit, jit, x.size) * d) % L
+        y = (y + rng.uniform(-jit, jit, y.size) * d) % L
         p = Particles.allocate(x.size)
         p.x[:], p.y[:] = x, y
         p.m[:] = d * d
@@ -94,9 +129,10 @@ class TaylorGreen(Scene):
         return p, x.size, Domain((0.0, 0.0), (L, L), (True, True))
 
     def initial_velocity(self, p, nf):
+        """The mode, plus the frame's uniform velocity along x (``frame_velocity``)."""
         k, U = self.k, self.params.u0
         x, y = p.x[:nf], p.y[:nf]
-        p.vx[:nf] = -U * np.cos(k * x) * np.sin(k * y)
+        p.vx[:nf] = self.frame()[0] - U * np.cos(k * x) * np.sin(k * y)
         p.vy[:nf] = U * np.sin(k * x) * np.cos(k * y)
 
     def initial_pressure(self, p, nf, rho0):
@@ -109,16 +145,29 @@ class TaylorGreen(Scene):
     def reference_speed(self) -> float:
         return self.params.u0
 
-    def streamline_angle(self, x, y):
-        """The direction of the exact velocity (any branch: an axis is defined mod pi)."""
-        k = self.k
-        return np.arctan2(np.sin(k * x) * np.cos(k * y), -np.cos(k * x) * np.sin(k * y))
+    def streamline_angle(self, x, y, t: float = 0.0):
+        """The direction of the exact velocity in the co-moving frame at time t (the mode
+        advected by ``frame_velocity``; any branch: an axis is defined mod pi)."""
+        k, xi = self.k, np.asarray(x, float) - self.frame()[0] * t
+        return np.arctan2(np.sin(k * xi) * np.cos(k * y), -np.cos(k * xi) * np.sin(k * y))
+
+    def viscous_mode(self, st):
+        """The mode at every particle in the co-moving frame, u = (-cos k xi sin k y,
+        sin k xi cos k y) with xi = x - Uf t, and its exact Laplacian -2 k^2 u: the field whose
+        decay the decay estimator reads (sphlab.diagnostics.operator_moment)."""
+        k, p = self.k, st.p
+        xi = p.x - self.frame()[0] * st.t
+        ux, uy = -np.cos(k * xi) * np.sin(k * p.y), np.sin(k * xi) * np.cos(k * p.y)
+        return ux, uy, -2.0 * k * k * ux, -2.0 * k * k * uy
 
     def profile(self, st):
+        """Each particle's -2 (u - Uf) cos(k (x - Uf t)), binned in y: the mode's profile in
+        the frame moving at Uf (``frame_velocity``), where the mode stands still."""
         nf, p = st.nf, st.p
+        uf = self.frame()[0]
         edges = bin_edges(0.0, self.params.length, self.lattice_spacing()[1])
-        centers, mean, _ = bin_profile(p.y[:nf], -2.0 * p.vx[:nf] * np.cos(self.k * p.x[:nf]),
-                                       edges)
+        phase = np.cos(self.k * (p.x[:nf] - (uf * st.t if uf else 0.0)))
+        centers, mean, _ = bin_profile(p.y[:nf], -2.0 * (p.vx[:nf] - uf) * phase, edges)
         return centers, mean
 
     def amplitude(self, y, profile) -> float:
@@ -142,6 +191,13 @@ class TaylorGreen(Scene):
         w = (when - t[i]) / (t[j] - t[i])
         return float(np.exp((1.0 - w) * np.log(amp[i]) + w * np.log(amp[j])))
 
+    @staticmethod
+    def _fit(t, amp):
+        """(slope, intercept, rms) of the least-squares line through log A."""
+        slope, icpt = np.polyfit(t, np.log(amp), 1)
+        rms = float(np.sqrt(np.mean((np.log(amp) - (icpt + slope * t)) ** 2)))
+        return float(slope), float(icpt), rms
+
     def measure(self, run):
         samples, nu = run.samples, run.nu
         prm = self.params
@@ -149,7 +205,7 @@ class TaylorGreen(Scene):
         t = np.array([s[0] for s in samples])
         amp = np.array([self.amplitude(s[1], s[2]) for s in samples])
         turn = L / U
-        b_exact = 8.0 * np.pi ** 2 * nu / L ** 2
+        to_nu = L ** 2 / (8.0 * np.pi ** 2)  # nu = b L^2 / (8 pi^2)
         out, warnings = {"nu": nu, "amplitude_final": amp[-1] / amp[0]}, []
         above = np.flatnonzero(np.abs(amp) >= prm.fit_min_amplitude * abs(amp[0]))
         last = int(above[-1]) if above.size else t.size - 1
@@ -157,9 +213,7 @@ class TaylorGreen(Scene):
         spread = float(np.sqrt(np.nanmean(resid ** 2)))
         out["mode_rms"] = spread / abs(amp[last]) if amp[last] else None
         a_turn = self._amplitude_at(t, amp, turn)
-        if a_turn is not None:
-            out["amplitude_loss_early"] = float(1.0 - a_turn / (amp[0] * np.exp(-b_exact * turn)))
-        else:
+        if a_turn is None:
             warnings.append(f"no amplitude_loss_early: the samples do not reach one eddy "
                             f"turnover t = L/U = {turn:g} (run.t_end)")
         start = (turn if prm.fit_from is None else prm.fit_from) * (1.0 - 1e-9)
@@ -173,15 +227,29 @@ class TaylorGreen(Scene):
             warnings.append(f"no decay fit: fewer than 3 samples at t >= {start:g} before A "
                             f"falls below {prm.fit_min_amplitude:g} A(0) (raise run.t_end, or "
                             f"lower run.sample_every)")
+            if a_turn is not None:
+                warnings.append("no amplitude_loss_early: it is read against the fitted decay "
+                                "rate, and there is no decay fit")
             out["warnings"] = warnings
             return out
-        slope, icpt = np.polyfit(t[use], np.log(amp[use]), 1)
-        rms = float(np.sqrt(np.mean((np.log(amp[use]) - (icpt + slope * t[use])) ** 2)))
+        tw, aw = t[use], amp[use]
+        slope, icpt, rms = self._fit(tw, aw)
         out["decay_fit_rms"] = rms
-        out["decay_fit_until"] = float(t[use][-1])
+        out["decay_fit_until"] = float(tw[-1])
         out["amplitude_intercept"] = float(np.exp(icpt) / amp[0])
-        nu_fit = -slope * L ** 2 / (8.0 * np.pi ** 2)
+        if a_turn is not None:  # against the run's own rate b_fit = -slope
+            out["amplitude_loss_early"] = float(1.0 - a_turn / (amp[0] * np.exp(slope * turn)))
+        nu_fit = -slope * to_nu
         out["nu_decay"] = float(nu_fit)
+        # the rate per window: the early and the late half (in time) of the fit window
+        mid = 0.5 * (tw[0] + tw[-1])
+        tol = 1e-9 * max(abs(mid), 1.0)
+        for name, half in (("nu_decay_early", tw <= mid + tol), ("nu_decay_late", tw >= mid - tol)):
+            if half.sum() >= 3:
+                out[name] = float(-self._fit(tw[half], aw[half])[0] * to_nu)
+            else:
+                warnings.append(f"no {name}: fewer than 3 samples in its half of the decay "
+                                f"fit window t = {tw[0]:g} .. {tw[-1]:g} (lower run.sample_every)")
         if nu <= 0:
             out["nu_num"] = float(nu_fit) if rms <= prm.fit_max_rms else None
         else:

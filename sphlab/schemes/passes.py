@@ -321,6 +321,50 @@ def viscosity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, wall_own, v
         ay[a] = sy
 
 
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def moment_pair(kern, a, b, rho_b, x, y, period, m, rho, sx, sy, ex, ey, vprm):
+    """The operator's ``pair`` on the quadratic q(r) = ((r - r_a) . s)^2 / 2 e centred at a
+    (q_a = 0, so dv = -(r_ab . s)^2 / 2 e), projected on e: a's share of its second moment."""
+    g00, g01, g10, g11 = kern[2], kern[3], kern[4], kern[5]
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    ua = g00[a] * rx + g01[a] * ry
+    va = g10[a] * rx + g11[a] * ry
+    ub = g00[b] * rx + g01[b] * ry
+    vb = g10[b] * rx + g11[b] * ry
+    rs = rx * sx[a] + ry * sy[a]
+    q = -0.5 * rs * rs
+    tx, ty = pair(rx, ry, q * ex[a], q * ey[a], gx, gy, rho[a], rho_b, m[b],
+                  ua * ua + va * va, ub * ub + vb * vb, vprm)
+    return tx * ex[a] + ty * ey[a]
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FAST)
+def moment_pass(kern, rows, x, y, period, props, rho, nf, wall_own, vprm, sx, sy, ex, ey, out):
+    """The viscosity operator's discrete second moment at each fluid particle a < nf: the
+    operator applied to the quadratic whose Laplacian is exactly e (the shear direction s,
+    the flow direction e: unit vectors per particle), over nu, so that it is 1 where the
+    operator is exact for that field. The same pairs as :func:`viscosity_pass`; a no-slip
+    wall particle carries the quadratic at its own position (the operator's own moment, not
+    what a ghost extrapolation gives it), a slip wall's adds nothing.
+    """
+    table, counts, first = rows
+    m, kind, noslip = props[0], props[3], props[4]
+    for a in nb.prange(nf):
+        s = 0.0
+        for k in range(first[a]):
+            b = table[a, k]
+            s += moment_pair(kern, a, b, rho[b], x, y, period, m, rho, sx, sy, ex, ey, vprm)
+        for k in range(first[a], counts[a]):
+            b = table[a, k]
+            rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
+            skip = rho_b < 0.0
+            rho_b = rho[b] if wall_own else rho_b
+            t = moment_pair(kern, a, b, rho[a] if skip else rho_b, x, y, period, m, rho, sx, sy,
+                            ex, ey, vprm)
+            s += 0.0 if skip else t
+        out[a] = s / vprm[0]
+
+
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def ghost_velocity_pass(kern, rows, x, y, period, vx, vy, nf, n, gvx, gvy):
     """Ghost velocities of the wall particles nf <= w < n (Adami, Hu & Adams, JCP 231, 2012,

@@ -4,7 +4,7 @@ Cummins & Rudman, JCP 152, 584 (1999); Shao & Lo, Adv. Water Resour. 26, 787 (20
 standard incompressible SPH that density homogenisation (Fukunishi et al. 2019) is meant to
 replace: where density homogenisation pushes the particles towards rho0 by a few explicit
 corrector sweeps, the projection solves for the pressure that makes the velocity field
-divergence-free. Each time step, at the positions x^n:
+divergence-free. Each time step, at the positions x^n (or x^n + theta dt v^n, step 4):
 
 1. Predictor: v* = v^n + dt a_visc(x^n, v^n) + (the scene's predictor terms), with a_visc the
    viscosity plugin's pair sum (the engine's viscosity pass; no-slip walls carry the wall
@@ -23,13 +23,28 @@ divergence-free. Each time step, at the positions x^n:
    as a scipy.sparse CSR matrix from numba-computed pair coefficients
    (sphlab/schemes/isph_loops.py) and solved by conjugate gradients with a Jacobi
    preconditioner, warm-started from the last step's pressure.
-3. Correction: v^(n+1) = v* - dt (1 / rho) grad p with the symmetric, momentum-conserving
-   gradient (1 / rho_a) grad p_a = sum_b m_b (p_a / rho_a^2 + p_b / rho_b^2) grad_a W_ab (the
-   engine's pressure pass, fluid-wall terms through the wall model's ``project``), or with
-   ``gradient: difference`` (1 / rho_a) sum_b (m_b / rho_b) (p_b - p_a) grad_a W_ab, blind to
-   the pressure's free constant but not conservative (its pair terms carry 1 / rho_a).
-4. Move: x^(n+1) = x^n + dt v^(n+1) (the fluid; walls by their wall's velocity), as density
-   homogenisation moves (x(t + dt) = x(t) + v^(N) dt), so the two compare like for like.
+3. Correction: v^(n+1) = v* - dt (1 / rho) grad p with the difference gradient (the
+   default, ``gradient: difference``) (1 / rho_a) grad p_a = (1 / rho_a) sum_b (m_b / rho_b)
+   (p_b - p_a) grad_a W_ab, exact for a uniform pressure and so blind to its free constant,
+   but not conservative (its pair terms carry 1 / rho_a); or with the symmetric,
+   momentum-conserving (1 / rho_a) grad p_a = sum_b m_b (p_a / rho_a^2 + p_b / rho_b^2)
+   grad_a W_ab (``symmetric``: the engine's pressure pass), whose uniform-pressure part is a
+   force on every disordered particle. Fluid-wall terms go through the wall model's
+   ``project``.
+4. Move, ``position_update``: the operators of steps 1-3 (neighbours, density, divergence,
+   Laplacian, gradient) are evaluated at x^n + theta dt v^n, then (the fluid; walls by their
+   wall's velocity)
+
+       euler:     theta = 0,   x^(n+1) = x^n + dt v^(n+1)               (first order)
+       trapezoid: theta = 0,   x^(n+1) = x^n + dt (v^n + v^(n+1)) / 2   (Cummins & Rudman 1999)
+       midpoint:  theta = 1/2, x^(n+1) = x^n + dt (v^n + v^(n+1)) / 2
+       predictor: theta = 1,   x^(n+1) = x^n + dt (v^n + v^(n+1)) / 2   (Xu et al., JCP 228,
+                                                                      6703, 2009; Lind 2012)
+
+   The centred moves integrate the step's velocities by the trapezoid rule (second order in
+   dt for given velocities); midpoint makes v^(n+1) divergence-free where the particles are
+   half-way through the step. euler is density homogenisation's move (x(t + dt) = x(t) +
+   v^(N) dt), kept for comparison.
 5. Optionally particle shifting (Lind et al., JCP 231, 1499, 2012): dr_a = -D_a grad C_a with
    D_a = ``shift`` h |v_a| dt (Skillen et al., CMAME 265, 163, 2013), and the velocity carried
    to the shifted position by its Taylor expansion, v_a += (dr_a . grad) v_a. The concentration
@@ -71,8 +86,11 @@ right-hand side is projected on K's range (its mean removed on each set), conjug
 then converge on the consistent singular system, and the solution is shifted to a zero mean
 over the fluid plus ``background`` rho0 U^2. The constant matters only through the symmetric
 gradient on a disordered lattice, where a uniform pressure acts like WCSPH's background
-pressure and a negative one is tensile: the Taylor-Green vortex, whose pressure falls to
--0.5 rho0 U^2, needs ``background: 1`` (configs/taylor_green_projection_isph.yaml).
+pressure, in the momentum equation (not only in the transport, as TVF's): a negative one is
+tensile (the Taylor-Green vortex's pressure falls to -0.5 rho0 U^2), a positive one pushes the
+particles apart through their velocities, and the flow's energy goes into that particle-scale
+motion. The difference gradient does not see it, and particle shifting (step 5) regularises
+the positions instead, without touching the momentum beyond its Taylor correction.
 
 Solver. Conjugate gradients (scipy.sparse.linalg.cg) because K is symmetric positive
 semi-definite; Jacobi (the inverse diagonal) because K changes every step and Jacobi costs
@@ -127,9 +145,9 @@ def time_step_bounds(h: float, U: float, nu: float) -> dict[str, tuple[float, st
 
 
 class ISPHParams(Params):
-    # Time step (h/U). 0.1 is under both bounds of every shipped config with the circular
-    # kernel (CFL 0.25 h / U = 0.25; viscous 0.125 h^2 / nu = 0.25 at Taylor-Green's nu = 0.5)
-    # and of the elliptic kernel at f = 0.6 (CFL 0.25 beta / U = 0.158 at h = 1).
+    # Time step (h/U). 0.1 is under both bounds of every shipped config (circular kernel at
+    # h = 1.3: CFL 0.25 h / U = 0.325; viscous 0.125 h^2 / nu = 0.42 at Taylor-Green's
+    # nu = 0.5) and of the elliptic kernel at f = 0.6 (CFL 0.25 beta / U = 0.158 at h = 1).
     dt: float = Field(0.1, gt=0, description="time step (h/U); refused above the bounds")
     # Relative residual |K p - b| / |b| the PPE solve must reach: the projection is
     # approximate anyway (its Laplacian is not the divergence of its gradient), and 1e-6
@@ -146,13 +164,22 @@ class ISPHParams(Params):
     # On by default: without it the divergence-free projection, which never sees the density,
     # lets the particles cluster (the Rayleigh flow ran away at t = 7.8; docs/decisions.md).
     shift: float = Field(2.0, ge=0, le=10, description="particle shifting coefficient (0: off)")
-    # The correction's pressure gradient. symmetric: Cummins & Rudman's momentum-conserving
-    # sum_b m_b (p_a / rho_a^2 + p_b / rho_b^2) grad W, which a negative pressure turns
-    # tensile (the Taylor-Green vortex's -0.5 rho U^2 clumps its particles by t ~ 3);
-    # difference: sum_b (m_b / rho_b) (p_b - p_a) grad W / rho_a, blind to the constant.
+    # The correction's pressure gradient. difference: sum_b (m_b / rho_b) (p_b - p_a) grad W
+    # / rho_a, blind to the constant (the background below does nothing); symmetric: Cummins
+    # & Rudman's momentum-conserving sum_b m_b (p_a / rho_a^2 + p_b / rho_b^2) grad W, which
+    # a negative pressure turns tensile (the Taylor-Green vortex's -0.5 rho U^2 clumps its
+    # particles) and a background pressure turns into particle-scale motion (module docstring).
     gradient: Literal["symmetric", "difference"] = Field(
-        "symmetric", description="pressure gradient form of the correction")
-    # The pressure's free constant: 0 mean over the fluid plus this many rho0 U^2.
+        "difference", description="pressure gradient form of the correction")
+    # The position update (module docstring, step 4). euler: operators at x^n, x^(n+1) = x^n +
+    # dt v^(n+1) (first order); trapezoid: operators at x^n, x^(n+1) = x^n + dt (v^n +
+    # v^(n+1)) / 2 (Cummins & Rudman 1999); midpoint: operators at x^n + dt v^n / 2, then the
+    # trapezoid move; predictor: operators at x^n + dt v^n (Xu et al. 2009, Lind et al. 2012),
+    # then the trapezoid move.
+    position_update: Literal["euler", "trapezoid", "midpoint", "predictor"] = Field(
+        "midpoint", description="position update: where the PPE is solved, how particles move")
+    # The pressure's free constant: 0 mean over the fluid plus this many rho0 U^2 (seen by
+    # the symmetric gradient only).
     background: float = Field(0.0, ge=0, le=10, description="pressure offset / (rho0 U^2)")
     # Target density; null: the summation density of the scene's ideal lattice (as in DH).
     rho0: float | None = Field(None, gt=0, description="reference density; null: lattice value")
@@ -187,7 +214,7 @@ class ProjectionISPH(Scheme):
         self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])
         self.loops = passes_for(LOOPS, **plugin_functions(k, st.wall_model, st.viscosity))
         nf, n = st.nf, len(st.p)
-        self._work = {key: np.zeros(n) for key in ("ux", "uy", "div", "pt", "p")}
+        self._work = {key: np.zeros(n) for key in ("ux", "uy", "div", "pt", "p", "x0", "y0")}
         self._work.update({key: np.zeros(nf) for key in ("ax", "ay", "vx", "vy")})
         self._work["indptr"] = np.zeros(n + 1, np.int64)
         self._work["cgrad"], self._work["vgrad"] = np.zeros((nf, 2)), np.zeros((nf, 4))
@@ -328,6 +355,13 @@ class ProjectionISPH(Scheme):
         prm, p, nf, w = self.params, st.p, st.nf, self._work
         dt = prm.dt
         self.set_walls(st, st.t + dt, at_rest)
+        mode = "euler" if at_rest else prm.position_update
+        theta = {"euler": 0.0, "trapezoid": 0.0, "midpoint": 0.5, "predictor": 1.0}[mode]
+        if theta > 0.0:  # the operators at x^n + theta dt v^n (walls with their velocity)
+            w["x0"][:], w["y0"][:] = p.x, p.y
+            p.x += theta * dt * p.vx
+            p.y += theta * dt * p.vy
+            wrap(p.x, p.y, st.origin, st.period)
         st.neighbors_at(p.x, p.y)
         st.orientation.update(st)
         st.update_tensor()
@@ -341,8 +375,14 @@ class ProjectionISPH(Scheme):
             self.project(st, vx, vy, prm.relax_source, "difference")
         else:
             self.project(st, vx, vy, prm.density_source)
-        p.x[:nf] += dt * vx
-        p.y[:nf] += dt * vy
+        if theta > 0.0:
+            p.x[:], p.y[:] = w["x0"], w["y0"]
+        if mode == "euler":
+            p.x[:nf] += dt * vx
+            p.y[:nf] += dt * vy
+        else:  # the trapezoid: the mean of the step's two velocities
+            p.x[:nf] += 0.5 * dt * (p.vx[:nf] + vx)
+            p.y[:nf] += 0.5 * dt * (p.vy[:nf] + vy)
         p.x[nf:] += dt * p.vx[nf:]  # wall particles move with their wall's velocity
         p.y[nf:] += dt * p.vy[nf:]
         p.vx[:nf] = vx

@@ -224,6 +224,10 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
             self._started = True
             self._start(st)
             self._fresh = False
+            # v~ = v until the first transport velocity: the relaxation's v~ (~0) against the
+            # flow's v would make the first stress -rho v v, which depends on the frame
+            self._work["tvx"][:] = st.p.vx
+            self._work["tvy"][:] = st.p.vy
         self.set_walls(st, st.t + dt, at_rest)
         if not self._fresh:
             self._forces(st, at_rest)

@@ -4,6 +4,10 @@
                          model and orientation strategy (paper Sec. 3.3)
     speed_accuracy.png   cost against error |metric - target|, the Pareto front marked
     stability_map.png    run status over two swept parameters (stability_map_2.png, ... for more)
+    convergence_<x>_<metric>.png
+                         nu_eff / nu against dt or dx per scheme, one column of panels per
+                         scene, log axes: the value (nu exact and the operator's zero drawn) and
+                         its error |nu_eff / nu - 1| with the expected order's slope
     fig08_uniform.png    u(y) over time, uniform inviscid flow, one panel per wall model (Fig. 8)
     fig10_parabolic.png  u(y) at the last sample against the initial parabola (Fig. 10)
     fig12_delta_t.png    boundary-layer thickness delta(0.01 U) against t, and theory (Fig. 12)
@@ -416,6 +420,221 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
 
 
 # ---------------------------------------------------------------------------------------------
+# convergence: nu_eff / nu against dt (fixed dx) and against dx (h / dx and the dt rule fixed)
+
+# The resolution keys: the ones a convergence chart's x does not name are its fixed parameters
+# (dt at fixed dx) or move with it (dt and h zipped with dx); the report names them.
+RESOLUTION = ("scheme.dt", "scene.dx", "kernel.h")
+CONVERGENCE_X = {
+    "scheme.dt": ("dt", "time step dt (unit length / U)"),
+    "scene.dx": ("dx", "particle spacing dx (unit length; h / dx fixed)"),
+    "kernel.h": ("h", "smoothing length h (unit length)"),
+}
+# The operator's own zero, when the runs measure it (the viscous operator's discrete second
+# moment on the run's particles: nu_eff / nu of a scheme with no numerical viscosity).
+OPERATOR_ZERO = "operator_moment"
+# What each scene's estimator is, for the axis that shows it (docs/metrics.md).
+ESTIMATOR_LABELS = {
+    ("rayleigh", "nu_eff_ratio"): "free erfc fit",
+    ("rayleigh", "nu_eff_ratio_fixed_offset"): "erfc fit, plane at the wall",
+    ("rayleigh", "nu_flux_ratio"): "momentum flux",
+    ("rayleigh", "nu_delta_ratio"): "delta(0.01 U)",
+    ("taylor_green", "nu_eff_ratio"): "decay rate after L / U",
+}
+PANEL = "scene.name"  # one column of panels per flow: two flows never share an axes
+
+
+def _case_filter(df: pd.DataFrame, patterns) -> pd.DataFrame:
+    """The runs of the cases named or matched by shell patterns (None: every case)."""
+    import fnmatch
+
+    if patterns is None:
+        return df
+    names = df["case"].astype(str)
+    return df[names.map(lambda n: any(fnmatch.fnmatchcase(n, p) for p in patterns))]
+
+
+def convergence_name(opts) -> str:
+    """convergence_dt_nu_eff_ratio.png: the x's short name and the metric."""
+    short_x = CONVERGENCE_X.get(opts.x, (opts.x.rsplit(".", 1)[-1], None))[0]
+    return f"convergence_{short_x}_{opts.metric}.png"
+
+
+def convergence_series(df: pd.DataFrame, swept: list, opts) -> list[dict]:
+    """The convergence chart's data, shared with the report: one entry per panel (scene) and
+    series (scheme, ...) with its points by x, coarsest first.
+
+    Each entry: panel (the scene), label, key (the series' values), points (a frame of x,
+    value, status, the operator's zero where measured, and the resolution keys), and the
+    unfinished runs. Only the cases that sweep x take part (a case at one dt has no say)."""
+    d = _case_filter(df, opts.cases)
+    if d.empty or opts.x not in d.columns or opts.metric not in d.columns:
+        return []
+    d = d.assign(_x=numeric(d, opts.x), _v=numeric(d, opts.metric),
+                 _zero=numeric(d, OPERATOR_ZERO))
+    d = d[d["_x"].notna()]
+    sweeps = d.groupby("case")["_x"].transform("nunique") > 1
+    d = d[sweeps]
+    if d.empty or not ((d["status"] == "ok") & d["_v"].notna()).any():
+        return []
+    groups = series_columns(d, swept, exclude=("seed", opts.x, PANEL))
+    zipped = _zipped_with(d, d["_x"], groups)
+    groups = [g for g in groups if g not in zipped and g not in RESOLUTION]
+    if PANEL in d.columns:  # a flow without the metric (Taylor-Green has no flux) has no panel
+        has = d.groupby(PANEL)["_v"].transform(lambda v: v.notna().any())
+        d = d[has]
+    panels = sorted(d[PANEL].astype(str).unique()) if PANEL in d.columns else [None]
+    # a series is named by what it is (the scheme), not by its case (rayleigh_wcsph_dt), when
+    # that tells the series of every panel apart
+    plain = [g for g in groups if g != "case"]
+
+    def n_series(cols):
+        subs = [d if p is None else d[d[PANEL].astype(str) == p] for p in panels]
+        return [sub[cols].astype(str).drop_duplicates().shape[0] for sub in subs]
+
+    if plain and n_series(plain) == n_series(groups):
+        groups = plain
+    out = []
+    for panel in panels:
+        dp = d if panel is None else d[d[PANEL].astype(str) == panel]
+        parts, cols = _series_labels(dp, groups)
+        for key, sub in parts:
+            pts = sub.sort_values("_x", ascending=False, kind="stable")
+            out.append({"panel": panel, "label": label(sub.iloc[0], cols) if groups else
+                        str(sub.iloc[0].get("case", "")),
+                        "key": key if isinstance(key, tuple) else (key,), "points": pts})
+    return out
+
+
+def _series_colours(series: list[dict]) -> dict:
+    """One colour and marker per series label, the same in every panel and every chart."""
+    labels = sorted({s["label"] for s in series})
+    return {lab: _style(k) for k, lab in enumerate(labels)}
+
+
+def _nice_log_ticks(ax, lo: float, hi: float) -> None:
+    """Plain-number ticks on a log axis spanning less than a decade (0.9, 1, 1.2, ...)."""
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo <= 0:
+        return
+    if hi / lo > 8:
+        _plain_log_ticks(ax.yaxis)
+        return
+    ticks = [t for t in mticker.MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+             if lo <= t <= hi and t > 0]
+    ax.yaxis.set_major_locator(mticker.FixedLocator(ticks))
+    ax.yaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
+    ax.yaxis.set_minor_locator(mticker.NullLocator())
+
+
+def convergence(df: pd.DataFrame, swept: list, opts, out: Path, name: str | None = None) -> list:
+    series = convergence_series(df, swept, opts)
+    if not series:
+        return []
+    name = name or convergence_name(opts)
+    short_x, xlabel = CONVERGENCE_X.get(opts.x, (opts.x, readable(opts.x)))
+    panels = list(dict.fromkeys(s["panel"] for s in series))
+    colours = _series_colours(series)
+    ncols = len(panels)
+    fig, axes = _figure(ncols, 2, width=max(4.6 * ncols, 7.0), height=8.0, sharex="col")
+    ylab = readable(opts.metric)
+    slope_label = (f"dashed: the expected order, error ~ {short_x}^{opts.order:g}, from each "
+                   f"scheme's coarsest point")
+    for j, panel in enumerate(panels):
+        top, bottom = axes[0][j], axes[1][j]
+        mine = [s for s in series if s["panel"] == panel]
+        xs, vals, errs, refs_from = [], [], [], {}
+        for s in mine:
+            pts, st = s["points"], colours[s["label"]]
+            ok = pts[(pts["status"] == "ok") & pts["_v"].notna() & (pts["_v"] > 0)]
+            if not ok.empty:
+                g = ok.groupby("_x", sort=True)["_v"].mean()
+                top.plot(g.index, g.values, "-", ms=5, lw=1.2, label=s["label"], **st)
+                err = (g - 1.0).abs().clip(lower=1e-4)
+                if len(g) > 1:
+                    refs_from[s["label"]] = (g.index[-1], err.values[-1], g.index[0])
+                bottom.plot(err.index, err.values, "-", ms=5, lw=1.2, label=s["label"], **st)
+                xs += list(g.index)
+                vals += list(g.values)
+                errs += list(err.values)
+                z = ok.groupby("_x", sort=True)["_zero"].mean().dropna()
+                if not z.empty:
+                    top.plot(z.index, z.values, ":", lw=1.0, color=st["color"],
+                             label="dotted: the operator's zero (operator_moment)")
+                    bottom.plot(z.index, (z - 1.0).abs().clip(lower=1e-4).values, ":", lw=1.0,
+                                color=st["color"], label="dotted: the operator's zero "
+                                                         "(operator_moment)")
+                    vals += list(z.values)
+            bad = pts[pts["status"].isin(["unstable", "failed", "decoupled"])]  # not missing
+            if not bad.empty:
+                xs += list(bad["_x"])
+                s["_bad"] = bad["_x"].to_numpy()
+        for ax in (top, bottom):
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+        top.axhline(1.0, color="k", lw=0.9, ls="--", label="nu_eff = nu (exact)")
+        vals = [v for v in vals if v > 0] + [1.0]
+        lo, hi = min(vals) / 1.03, max(vals) * 1.03
+        for s in mine:  # the runs that did not finish: along the top, at their x
+            if len(s.get("_bad", [])):
+                top.plot(s["_bad"], np.full(len(s["_bad"]), hi), "x", color=colours[s["label"]]
+                         ["color"], ms=7, clip_on=False, label="x: unstable / failed run")
+        top.set_ylim(lo, hi)
+        _nice_log_ticks(top, lo, hi)
+        for s in mine:  # the expected order from each series' coarsest point
+            if s["label"] in refs_from:
+                x0, e0, x1 = refs_from[s["label"]]
+                xr = np.geomspace(x1, x0, 12)
+                bottom.plot(xr, e0 * (xr / x0) ** opts.order, "--", lw=1.0,
+                            color=colours[s["label"]]["color"], alpha=0.8, label=slope_label)
+        if xs:
+            xlo, xhi = min(xs), max(xs)
+            pad = (xhi / xlo) ** 0.08 if xhi > xlo else 1.2
+            bottom.set_xlim(xlo / pad, xhi * pad)
+            xt = sorted(set(float(f"{v:.4g}") for v in xs))
+            for ax in (top, bottom):
+                if len(xt) <= 4:  # each value its tick; more: 1, 2, 5 per decade, no overlap
+                    ax.xaxis.set_major_locator(mticker.FixedLocator(xt))
+                    ax.xaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
+                    ax.xaxis.set_minor_locator(mticker.NullLocator())
+                else:
+                    _plain_log_ticks(ax.xaxis)
+        b_lo, b_hi = bottom.get_ylim()
+        if 0 < b_lo < b_hi < 8 * b_lo:  # under a decade on the axis: more labelled ticks
+            bottom.yaxis.set_major_locator(mticker.LogLocator(subs=(1.0, 1.5, 2.0, 3.0, 5.0, 7.0)))
+            bottom.yaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
+            bottom.yaxis.set_minor_formatter(mticker.NullFormatter())
+        else:
+            _plain_log_ticks(bottom.yaxis)
+        top.set_title(str(panel) if panel is not None else "", fontsize=9)
+        bottom.set_xlabel(xlabel, fontsize=8)
+        top.tick_params(labelsize=7, labelbottom=True)
+        bottom.tick_params(labelsize=7)
+    for j, panel in enumerate(panels):
+        est = ESTIMATOR_LABELS.get((panel, opts.metric))
+        base = opts.metric.replace("_ratio", "").split("_fixed")[0] + " / nu"
+        axes[0][j].set_ylabel(f"{base} ({est})" if est else ylab, fontsize=8)
+    axes[1][0].set_ylabel(f"|{opts.metric.replace('_ratio', '')} / nu - 1|", fontsize=8)
+    seen = {}
+    for ax in axes.ravel():
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            seen.setdefault(lab, h)
+    generic = {slope_label: Line2D([], [], ls="--", color="0.3"),
+               "dotted: the operator's zero (operator_moment)": Line2D([], [], ls=":", color="0.3"),
+               "x: unstable / failed run": Line2D([], [], ls="", marker="x", color="0.3")}
+    seen.update({k: h for k, h in generic.items() if k in seen})
+    refs = [k for k in seen if k not in colours]
+    order = sorted(k for k in seen if k in colours) + refs
+    fig.legend([seen[k] for k in order], order, loc="outside lower center", fontsize=7,
+               ncol=2 if ncols > 1 else 1)
+    _save(fig, out / name)
+    where = "the scheme's dt at the case's dx" if opts.x == "scheme.dt" else \
+        "h / dx and the dt rule fixed"
+    return [(name, f"{ylab} against {xlabel} ({where}), one column per flow; top: the value, "
+                   f"dashed nu exact; bottom: |{opts.metric} - 1| with the slope of order "
+                   f"{opts.order:g}; log axes")]
+
+
+# ---------------------------------------------------------------------------------------------
 # profile figures (the paper's Figs. 8, 10, 12, 13, 15), from the runs' profiles.csv
 
 
@@ -661,6 +880,11 @@ def draw_all(store, df: pd.DataFrame, swept: list, figures, out: Path) -> tuple[
         name = "stability_map.png" if k == 0 else f"stability_map_{k + 1}.png"
         jobs.append(("stability_map", opts,
                      lambda o, name=name: stability_map(df, swept, o, out, name)))
+    names = [convergence_name(o) for o in figures.convergence or []]
+    for k, opts in enumerate(figures.convergence or []):
+        name = names[k] if names.count(names[k]) == 1 else \
+            names[k].replace(".png", f"_{k + 1}.png")
+        jobs.append(("convergence", opts, lambda o, name=name: convergence(df, swept, o, out, name)))
     for fn in (fig08, fig10, fig12, fig13, fig15):
         jobs.append(("profiles", figures.profiles, lambda o, fn=fn: fn(store, df, swept, o, out)))
     for name, opts, job in jobs:

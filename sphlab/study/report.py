@@ -1,8 +1,9 @@
 """report.md: a study's tables as markdown, rebuilt from the stored results alone.
 
 Sections: what ran (counts, command, time), effective viscosity against f per kernel, wall
-model and orientation strategy, numerical viscosity of the inviscid cases, every run by case
-with the study's metrics, the unstable and failed runs with their reasons, and the figures.
+model and orientation strategy (or, in a convergence study, nu_eff / nu against dt and dx with
+a verdict per scheme), numerical viscosity of the inviscid cases, every run by case with the
+study's metrics, the unstable and failed runs with their reasons, and the figures.
 """
 
 from __future__ import annotations
@@ -40,9 +41,12 @@ METRIC_NOTES = dict(ESTIMATORS) | {
     "fit_rms": "rms residual of the free erfc fit, in U (above scene.fit_max_rms: not diffusive)",
     "nu_num": "inviscid cases: the viscosity whose 1-D diffusion best matches the profiles",
     "amplitude_loss_early": "Taylor-Green: amplitude lost in the first eddy turnover beyond the "
-                            "exact viscous decay",
+                            "run's fitted decay rate",
     "corrector_mach": "the corrector's long-wave Mach number in the kernel's weakest direction",
     "corrector_bound_fraction": "C over its linear stability bound",
+    "operator_moment": "the viscous operator's discrete second moment on the run's particles "
+                       "(its own zero: nu_eff / nu of a scheme with no numerical viscosity)",
+    "nu_scheme_excess": "nu_eff - operator_moment x nu: the scheme's own numerical viscosity",
     "loop_time_s": "seconds in the time loop, compilation excluded",
     "wall_time_s": "seconds for the whole run, compiling included on a cold cache",
 }
@@ -113,6 +117,173 @@ def _stability_section(df, study: Study) -> list[str]:
                     "The worst status of the runs in a cell (over seeds and other swept keys).",
                     ""] + tables
     return out
+
+
+# A convergence verdict's two tolerances on nu_eff / nu: a limit within CONVERGENCE_TOL of 1
+# (or of the operator's zero) is that value; differences within CONVERGENCE_NOISE are no change
+# one seed can tell (docs/scene_size: the Rayleigh estimators' spread over three seeds is
+# 0.01-0.036 nu at one size).
+CONVERGENCE_TOL = 0.01
+CONVERGENCE_NOISE = 0.03
+
+
+def _short_x(x: str) -> str:
+    return figs.CONVERGENCE_X.get(x, (x.rsplit(".", 1)[-1], None))[0]
+
+
+def _target(value: float, zero: float | None, tol: float, word: str) -> str:
+    """'to nu', 'to its operator's zero (0.97)', or 'to 1.2, not nu nor ...' (word: to, at)."""
+    has_zero = zero is not None and np.isfinite(zero)
+    to_nu = abs(value - 1.0) <= tol
+    to_zero = has_zero and abs(value - zero) <= tol
+    if to_zero and not (to_nu and abs(value - 1.0) < abs(value - zero)):
+        return f"{word} its operator's zero ({zero:.4g})" + (", within 1 % of nu too" if to_nu
+                                                             else "")
+    if to_nu:
+        return f"{word} nu"
+    return f"{word} {value:.4g}, not nu" + (f" nor its operator's zero ({zero:.4g})" if has_zero
+                                            else " (operator_moment not measured)")
+
+
+def convergence_verdict(xs, values, zero: float | None = None, tol: float = CONVERGENCE_TOL,
+                        noise: float = CONVERGENCE_NOISE):
+    """What nu_eff / nu does as x -> 0, from its finished points (xs coarse to fine): a dict
+    with the differences, the slope of |r - 1| over the two finest points, the limit and the
+    order p where it converges (r = r0 + c x^p through the three finest points) and the
+    verdict (the rule is the section's text, _CONVERGENCE_RULE)."""
+    xs, r = np.asarray(xs, float), np.asarray(values, float)
+    out = {"diffs": list(np.diff(r)), "slope": None, "limit": None, "order": None}
+    if len(r) < 2:
+        out["verdict"] = "too few finished runs"
+        return out
+    e = np.abs(r - 1.0)
+    if e[-1] > 0 and e[-2] > 0 and xs[-2] != xs[-1]:
+        out["slope"] = float(np.log(e[-2] / e[-1]) / np.log(xs[-2] / xs[-1]))
+    d = np.abs(np.diff(r))
+    if np.all(d <= noise):
+        out["limit"] = float(r[-1])
+        out["verdict"] = (f"flat (no change above the one-seed noise {noise:g}), "
+                          + _target(r[-1], zero, tol, "at"))
+    elif np.all(np.diff(e) > 0) and e[-1] - e[0] > noise:
+        shrink = len(d) >= 2 and d[-1] < d[-2]
+        out["verdict"] = ("diverges from nu: |r - 1| grows as it is refined"
+                          + (" (its differences shrink: it may level off on further refinement)"
+                             if shrink else ""))
+    elif len(d) < 2:
+        out["verdict"] = f"undetermined (two points {d[0]:.3g} apart)"
+    elif np.any(np.diff(r)[1:] * np.diff(r)[:-1] < 0):
+        out["verdict"] = (f"no convergence seen (the values go up and down by up to "
+                          f"{d.max():.2g}: {r.min():.4g} to {r.max():.4g})")
+    elif d[-1] < d[-2]:
+        limit, order = _richardson(xs[-3:], r[-3:])
+        out["limit"], out["order"] = limit, order
+        out["verdict"] = "converges " + _target(limit, zero, tol, "to")
+    elif np.all(np.diff(e) < 0):
+        out["verdict"] = ("approaches nu, not yet converging (|r - 1| shrinks at every "
+                          "refinement, its differences do not)")
+    else:
+        out["verdict"] = "no convergence seen (the differences do not shrink)"
+    return out
+
+
+def _richardson(xs, r) -> tuple[float, float | None]:
+    """(limit, order) of r = r0 + c x^p through three points (x coarse to fine): p from the
+    ratio of the two differences, solved on 0.1 <= p <= 8; differences of opposite signs (an
+    oscillation) or no such p: the finest value, no order."""
+    (x1, x2, x3), (r1, r2, r3) = xs, r
+    d1, d2 = r1 - r2, r2 - r3
+    if d1 * d2 <= 0:
+        return float(r3), None
+    target = d1 / d2
+
+    def g(p):
+        return (x1 ** p - x2 ** p) / (x2 ** p - x3 ** p) - target
+
+    lo, hi = 0.1, 8.0
+    if g(lo) * g(hi) > 0:
+        return float(r3), None
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(lo) * g(mid) > 0 else (lo, mid)
+    p = 0.5 * (lo + hi)
+    return float(r3 - d2 * x3 ** p / (x2 ** p - x3 ** p)), float(p)
+
+
+_CONVERGENCE_RULE = (
+    "Verdict, from the finished runs coarse to fine (r = nu_eff / nu, e = |r - 1|): **flat** "
+    "when no two neighbouring values differ by more than {noise:g} (what one seed can tell "
+    "apart), read at the finest value; else **diverges from nu** when e grows at every "
+    "refinement, by more than {noise:g} in all; else **converges** when the last difference is "
+    "smaller than the one before, to the limit r0 of r = r0 + c x^p through the three finest "
+    "points (Richardson, its order p), unless the values go up and down; else **approaches "
+    "nu** when e shrinks at every refinement; else **no convergence seen**. A value or limit is *nu* within {tol:g} of 1, *its "
+    "operator's zero* within {tol:g} of the finest run's `operator_moment` (the viscous "
+    "operator's own second moment on the run's particles, where the runs measure it). slope: "
+    "the observed order of e over the two finest points, log(e2 / e3) / log(x2 / x3) "
+    "(positive: the error shrinks as x^slope; negative: it grows).")
+
+
+def _joined(values, digits=4) -> str:
+    return " / ".join("–" if v is None or v != v else f"{v:.{digits}g}" for v in values)
+
+
+def _convergence_section(df, swept, study: Study) -> list[str]:
+    """nu_eff / nu against each convergence chart's x: one table per chart and flow, a row
+    per scheme with its points, differences, slope, limit and verdict, then a line per scheme."""
+    out, verdicts = [], {}
+    for opts in study.figures.convergence or []:
+        series = figs.convergence_series(df, swept, opts)
+        if not series:
+            continue
+        sx = _short_x(opts.x)
+        others = [k for k in figs.RESOLUTION if k != opts.x and k in df.columns]
+        for panel in dict.fromkeys(s["panel"] for s in series):
+            rows = []
+            for s in (s for s in series if s["panel"] == panel):
+                pts = s["points"]
+                ok = pts[(pts["status"] == "ok") & pts["_v"].notna()]
+                by_x = ok.groupby("_x", sort=True)["_v"].mean().sort_index(ascending=False)
+                zero = ok.groupby("_x", sort=True)["_zero"].mean().sort_index(ascending=False)
+                fine_zero = zero.iloc[-1] if len(zero) and np.isfinite(zero.iloc[-1]) else None
+                v = convergence_verdict(by_x.index, by_x.values, fine_zero)
+                xs_all = sorted(pts["_x"].unique(), reverse=True)
+                cells = []
+                for x in xs_all:
+                    here = pts[pts["_x"] == x]
+                    if x in by_x.index:
+                        cells.append(f"{by_x[x]:.4g}")
+                    else:
+                        cells.append(str(here["status"].iloc[0]))
+                row = {"series": s["label"], sx: _joined(xs_all)}
+                for k in others:
+                    vals = [numeric(pts[pts["_x"] == x], k).iloc[0] for x in xs_all]
+                    row[_short_x(k)] = _joined(vals) if len(set(vals)) > 1 else f"{vals[0]:g}"
+                row[f"{opts.metric}"] = " / ".join(cells)
+                if zero.notna().any():
+                    row["operator_moment"] = _joined(zero.values)
+                row["differences"] = _joined(v["diffs"], 3)
+                row["slope"] = "" if v["slope"] is None else f"{v['slope']:.2g}"
+                row["limit"] = "" if v["limit"] is None else f"{v['limit']:.4g}"
+                row["order p"] = "" if v["order"] is None else f"{v['order']:.2g}"
+                row["verdict"] = v["verdict"]
+                rows.append(row)
+                verdicts.setdefault(s["label"], []).append(
+                    f"{sx} -> 0, {panel} ({opts.metric} {row[opts.metric]} at {sx} "
+                    f"{row[sx]}): {v['verdict']}")
+            est = figs.ESTIMATOR_LABELS.get((panel, opts.metric), "")
+            out += [f"### {panel}: {opts.metric}{' (' + est + ')' if est else ''} against {sx}",
+                    "", to_markdown(pd.DataFrame(rows)), ""]
+    if not out:
+        return []
+    head = ["## Convergence: nu_eff / nu as dt -> 0 and dx -> 0", "",
+            "Each row: one scheme's points from the coarsest to the finest, with the other "
+            "resolution keys at each point (a single value: fixed; lengths in the scenes' unit, "
+            "the default spacing; times in unit length / U); unstable or failed runs are "
+            "named in place of their value. " + _CONVERGENCE_RULE.format(tol=CONVERGENCE_TOL, noise=CONVERGENCE_NOISE),
+            ""]
+    tail = ["### Per scheme", ""] + [f"- **{k}**: " + "; ".join(v) for k, v in
+                                     sorted(verdicts.items())] + [""]
+    return head + out + tail
 
 
 def _summary(df: pd.DataFrame, manifest: dict) -> list[str]:
@@ -227,7 +398,11 @@ def write_report(store, manifest: dict, df: pd.DataFrame) -> Path:
     drawn, problems = figs.draw_all(store, df, swept, study.figures, fig_dir)
     lines = _summary(df, manifest)
     if not df.empty:
-        lines += _viscosity_section(df, swept, study)
+        if study.figures.convergence and study.figures.nu_eff_vs_f is None:
+            lines += _convergence_section(df, swept, study)  # in place of the f tables
+        else:
+            lines += _viscosity_section(df, swept, study)
+            lines += _convergence_section(df, swept, study)
         lines += _inviscid_section(df, swept)
         lines += _stability_section(df, study)
         lines += _speed_section(df, swept, study)

@@ -11,6 +11,7 @@ the file, the line and the key.
 from __future__ import annotations
 
 import difflib
+import fnmatch
 import re
 from pathlib import Path
 from typing import Any, Literal
@@ -150,6 +151,16 @@ class StabilityMapFigure(_Strict):
     missing: float = 0.0
 
 
+class ConvergenceFigure(_CaseFilter):
+    # nu_eff / nu against a resolution (scheme.dt at fixed dx, scene.dx with h / dx and the dt
+    # rule fixed), one panel per scene, one line per scheme, log axes. ``cases``: names or
+    # shell patterns (rayleigh_*_dt); null: every case that sweeps x.
+    x: str = "scheme.dt"
+    metric: str = "nu_eff_ratio"
+    # The reference slope drawn: |metric - 1| ~ x^order.
+    order: float = Field(1.0, gt=0)
+
+
 class ProfilesFigure(_Strict):
     # The most panels (series) a profile figure draws; extra series are left out, and said so.
     max_series: int = Field(6, ge=1, le=24)
@@ -165,6 +176,8 @@ class Figures(_Strict):
     # One map or several (stability_map.png, stability_map_2.png, ...).
     stability_map: list[StabilityMapFigure] | None = None
     profiles: ProfilesFigure | None = None
+    # One chart or several (convergence_<x>_<metric>.png each).
+    convergence: list[ConvergenceFigure] | None = None
 
     @model_validator(mode="before")
     @classmethod
@@ -175,8 +188,9 @@ class Figures(_Strict):
             return {n: {} for n in v}
         if isinstance(v, dict):
             v = {k: ({} if opts is None else opts) for k, opts in v.items()}
-            if isinstance(v.get("stability_map"), dict):
-                v["stability_map"] = [v["stability_map"]]
+            for many in ("stability_map", "convergence"):
+                if isinstance(v.get(many), dict):
+                    v[many] = [v[many]]
         return v
 
 
@@ -225,6 +239,11 @@ class Study(Sweep):
             unknown = sorted(set(opts.cases or []) - set(names)) if opts is not None else []
             if unknown:
                 raise ValueError(f"figures.{fig}.cases: no such case: {', '.join(unknown)}")
+        for opts in self.figures.convergence or []:
+            unknown = [c for c in opts.cases or [] if not fnmatch.filter(names, c)]
+            if unknown:
+                raise ValueError(f"figures.convergence.cases: no case matches: "
+                                 f"{', '.join(unknown)}")
         return self
 
     def study_seeds(self) -> list[int] | None:
@@ -234,7 +253,8 @@ class Study(Sweep):
 
 
 _ALL_KEYS = sorted({k for m in (Study, Case, Figures, NuEffFigure, SpeedAccuracyFigure,
-                                 StabilityMapFigure, ProfilesFigure, ExecutorSpec)
+                                 StabilityMapFigure, ProfilesFigure, ConvergenceFigure,
+                                 ExecutorSpec)
                      for k in m.model_fields})
 
 
