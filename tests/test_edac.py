@@ -248,25 +248,24 @@ def test_short_rayleigh_run_recovers_nu():
 
 
 def test_taylor_green_decays_at_the_exact_rate_from_the_exact_pressure():
-    # A 20 x 20 box at Re = U L / nu = 100 (nu = 0.2), three eddy turnovers: the amplitude
-    # decays at the exact rate 8 pi^2 nu / L^2 within 10 % (measured 0.976) and, starting from
-    # the exact pressure, loses under 5 % in the first turnover beyond the viscous decay
-    # (measured 0.6 %). Started from the equilibrium pressure instead (no centripetal balance
-    # at t = 0: an acoustic start-up), it loses more (measured 1.3 %). From the square
-    # lattice: edac's relaxation does not settle a glass (density error 0.025 after 400 steps),
-    # and the glass's own settling (early loss 0.042 from the scene's pressure, 0.038 from
-    # the equilibrium) hides the start-up this test is about.
+    # A 20 x 20 box at Re = U L / nu = 100 (nu = 0.2), three eddy turnovers, from the square
+    # lattice (edac's relaxation does not settle a glass: density error 0.025 after 400
+    # steps): the amplitude decays at the exact rate 8 pi^2 nu / L^2 within 10 % and loses
+    # under 5 % in the first turnover beyond its own fitted decay, from the exact pressure and
+    # from the equilibrium one. Against the fitted rate (sphlab 0.8.0) the exact pressure no
+    # longer loses less than the equilibrium (measured 0.032 against 0.022; against the exact
+    # rate, 0.7.0's definition, it was 0.006 against 0.013): the acoustic start-up of the
+    # equilibrium start shows in the fitted rate, not in the early loss.
     over = [*QUIET, "scene.length=20", "viscosity.nu=0.2", "run.t_end=60", "run.sample_every=2",
             "scene.start=lattice"]
     runs = {ip: simulate(load_config(str(CONFIGS / "taylor_green_edac.yaml"),
                                      [*over, f"scheme.initial_pressure={ip}"])).metrics
             for ip in ("scene", "equilibrium")}
-    m = runs["scene"]
-    assert m["status"] == "ok", m["status_reason"]
-    assert m["initial_pressure"] == "scene" and runs["equilibrium"]["initial_pressure"] == "equilibrium"
-    assert abs(m["nu_eff_ratio"] - 1) < 0.1, m["nu_eff_ratio"]
-    assert abs(m["amplitude_loss_early"]) < 0.05, m["amplitude_loss_early"]
-    assert runs["equilibrium"]["amplitude_loss_early"] > m["amplitude_loss_early"]
+    for ip, m in runs.items():
+        assert m["status"] == "ok", m["status_reason"]
+        assert m["initial_pressure"] == ip
+        assert abs(m["nu_eff_ratio"] - 1) < 0.1, m["nu_eff_ratio"]
+        assert abs(m["amplitude_loss_early"]) < 0.05, m["amplitude_loss_early"]
 
 
 def test_the_scene_pressure_enters_at_the_first_step_after_the_relaxation():

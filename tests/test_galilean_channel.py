@@ -52,6 +52,9 @@ INVARIANT = {
     "projection_isph_no_shift": ("rayleigh_projection_isph.yaml", [*CHANNEL, "scheme.shift=0"]),
     "edac": ("rayleigh_edac.yaml", CHANNEL),
     "tvf_advective": ("rayleigh_tvf.yaml", [*CHANNEL, "scheme.stress=advective"]),
+    # p_b = 0: v~ = v and no stress; invariant since the first step takes v~ = v (before, the
+    # relaxation's v~ with the flow's v made profiles 1e-4 U apart)
+    "tvf_no_background": ("rayleigh_tvf.yaml", [*CHANNEL, "scheme.background=0"]),
 }
 
 
@@ -166,20 +169,6 @@ def test_tvf_with_adamis_stress_depends_on_the_frame():
     assert apart(in_frame(st0, 0.0), in_frame(st1, 1.0), st0.period[0]) > 0.05
     noise = {uf: profile_noise(run[0][-1][2], 1.0) for uf, run in runs.items()}
     assert noise[-1.0] < 0.5 * noise[0.0] and noise[0.0] < noise[1.0], noise
-
-
-def test_tvf_without_background_pressure_depends_on_the_frame_at_its_first_step():
-    # p_b = 0: v~ = v, no stress, and tvf would be invariant, but the flow's first force
-    # evaluation (transport.py, step: the work arrays are not fresh after the relaxation)
-    # takes v~ from the relaxation's last step (~0) with the flow's v: A = rho v (v~ - v) ~
-    # -rho v^2 for that one evaluation, whose half kick depends on the frame (profiles apart
-    # by ~1e-4 U from t = 1 on, measured 7e-5 .. 1.6e-4 U to t = 10; setting v~ = v at the
-    # first step brings them to 4e-15). When this fails, that start is mended: move
-    # "tvf_no_background" (config rayleigh_tvf.yaml with scheme.background=0) to INVARIANT.
-    s0, _, _, _ = boosted("rayleigh_tvf.yaml", [*CHANNEL, "scheme.background=0"], 0.0)
-    s1, _, _, _ = boosted("rayleigh_tvf.yaml", [*CHANNEL, "scheme.background=0"], 1.0)
-    gaps = [float(np.nanmax(np.abs(a[2] - b[2]))) for a, b in zip(s0, s1)]
-    assert 1e-6 < gaps[1] < 1e-3 and max(gaps) < 1e-3, gaps
 
 
 def test_projection_isph_shifting_depends_on_the_frame():

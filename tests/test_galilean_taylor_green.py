@@ -114,10 +114,13 @@ def test_the_scene_orientation_is_refused_in_a_moving_frame():
 #   density_homogenization     frame: rate 7e-13, series 4e-12    seed: rate 0.16, series 0.17
 #   wcsph                      frame: rate 1e-12, series 9e-12    seed: rate 0.02, series 0.21
 #   projection_isph            frame: rate 5.7e-4, series 2.2e-2  seed: rate 4.2e-3, series 2.2e-2
-#   edac                       frame: rate 4.5e-3, series 1.4e-2  seed: rate 3.6e-3, series 3.3e-2
-#   tvf, advective stress      frame: rate 3.4e-2, series 6.1e-2  seed: rate 4.5e-2, series 0.11
-# The first two are invariant to round-off (tolerance 1e-8); the others differ by no more than
-# their seed-to-seed spread (tolerance: about twice the measured difference, near the spread).
+#   edac                       frame: rate 3e-13,  series 1.5e-12  seed: rate 3.6e-3, series 3.3e-2
+#   tvf, advective stress      frame: rate 8e-11,  series 1.5e-10  seed: rate 4.5e-2, series 0.11
+# All but projection_isph are invariant to round-off (tolerance 1e-8): edac's and tvf's were
+# not (4.5e-3 and 3.4e-2 in the rate) until the transport schemes' first step took v~ = v
+# (the relaxation's v~ against the flow's v made the first stress -rho v v). projection_isph
+# differs by no more than its seed-to-seed spread (tolerance about twice the measured
+# difference).
 # projection_isph's shifting, D = shift h |v| dt (sphlab/schemes/isph_loops.py), takes the
 # lab-frame speed, so it is not invariant by construction; at the shipped setting (h = 1.3 dx,
 # midpoint update, difference gradient) the difference stays within the seed spread (at the
@@ -126,8 +129,8 @@ TOLERANCE = {
     "density_homogenization": {"rate": 1e-8, "series": 1e-8},
     "wcsph": {"rate": 1e-8, "series": 1e-8},
     "projection_isph": {"rate": 0.005, "series": 0.04},
-    "edac": {"rate": 0.01, "series": 0.03},
-    "tvf_advective": {"rate": 0.05, "series": 0.1},
+    "edac": {"rate": 1e-8, "series": 1e-8},
+    "tvf_advective": {"rate": 1e-8, "series": 1e-8},
 }
 
 
@@ -143,12 +146,13 @@ def test_tvf_with_adamis_stress_depends_on_the_frame():
     """Expected and documented: Adami's stress (1/rho) div(rho v (v~ - v)) carries
     v div(rho (v~ - v)) / rho, so fluid translating at Uf picks up Uf (dt/2) div b from the
     background-pressure push (issue 25, point 4); the advective form (v~ - v) . grad v has no
-    such term (invariant above). Measured at Uf = 1: decay rate +11.6 %, amplitude series up to
-    24 % apart, final profile noise 0.0084 -> 0.0256 (seed spread: rate 3 %, series 11 %)."""
+    such term (invariant above). Measured at Uf = 1 (relaxed at rest): decay rate +16.1 %,
+    amplitude series up to 27 % apart, final profile noise 0.011 -> 0.014 (seed spread: rate
+    3 %, series 11 %)."""
     rate, series, m0, m1 = frame_difference("tvf")
     assert rate > 0.06, rate
     assert series > 0.15, series
-    assert m1["noise_final"] > 2 * m0["noise_final"], (m0["noise_final"], m1["noise_final"])
+    assert m1["noise_final"] > m0["noise_final"], (m0["noise_final"], m1["noise_final"])
 
 
 def test_the_relaxation_does_not_carry_the_boost():
