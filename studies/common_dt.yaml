@@ -48,3 +48,6 @@ cases:
 
 metrics: [nu_eff_ratio, nu_flux_ratio, operator_moment, nu_scheme_excess,
           nu_flux_scheme_excess, amplitude_intercept, status, loop_time_s]
+# No figures: the cost-accuracy chart would put both flows on one error axis, and nu_eff_vs_f
+# has no f here; the table is the result (docs/results.md draws it).
+figures: {}
