@@ -7,7 +7,7 @@
 #
 #   sphlab study studies/common_dt.yaml --out results/common_dt
 #
-# 16 runs; docs/common_dt/ and docs/results.md (the scheme table).
+# 16 runs (15 min on one worker beside the test suite); docs/common_dt/ and docs/results.md.
 name: common_dt
 description: >
   nu_eff / nu of every scheme at a common dt = 0.02 and at its own largest documented dt,
@@ -48,6 +48,8 @@ cases:
 
 metrics: [nu_eff_ratio, nu_flux_ratio, operator_moment, nu_scheme_excess,
           nu_flux_scheme_excess, amplitude_intercept, status, loop_time_s]
-# No figures: the cost-accuracy chart would put both flows on one error axis, and nu_eff_vs_f
-# has no f here; the table is the result (docs/results.md draws it).
-figures: {}
+# nu_eff / nu against dt for the schemes run at two time steps (DH, projection ISPH), one panel
+# per flow; no cost-accuracy chart (it would put both flows on one error axis).
+figures:
+  convergence:
+    - {x: scheme.dt, metric: nu_eff_ratio, order: 1}
