@@ -274,17 +274,25 @@ def homogenisation_pressure(rho, rho0, pt, n):
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
-def viscous_pair(kern, a, b, rho_b, x, y, period, vx, vy, m, rho, vprm):
-    """The viscosity operator's ``pair`` for (a, b), given the kernel coordinates
-    qa2 = |G_a r|^2 and qb2 = |G_b r|^2 of the pair in both particles' frames."""
+def kernel_coordinates(kern, a, b, rx, ry):
+    """qa2 = |G_a r|^2 and qb2 = |G_b r|^2: the pair's squared kernel coordinates in both
+    particles' frames (what a viscosity operator's ``pair`` is given)."""
     g00, g01, g10, g11 = kern[2], kern[3], kern[4], kern[5]
-    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
     ua = g00[a] * rx + g01[a] * ry
     va = g10[a] * rx + g11[a] * ry
     ub = g00[b] * rx + g01[b] * ry
     vb = g10[b] * rx + g11[b] * ry
-    return pair(rx, ry, vx[a] - vx[b], vy[a] - vy[b], gx, gy, rho[a], rho_b, m[b],
-                ua * ua + va * va, ub * ub + vb * vb, vprm)
+    return ua * ua + va * va, ub * ub + vb * vb
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def viscous_pair(kern, a, b, rho_b, x, y, period, vx, vy, m, rho, vprm):
+    """The viscosity operator's ``pair`` for (a, b), given the kernel coordinates
+    qa2 = |G_a r|^2 and qb2 = |G_b r|^2 of the pair in both particles' frames."""
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    qa2, qb2 = kernel_coordinates(kern, a, b, rx, ry)
+    return pair(rx, ry, vx[a] - vx[b], vy[a] - vy[b], gx, gy, rho[a], rho_b, m[b], qa2, qb2,
+                vprm)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -325,16 +333,11 @@ def viscosity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, wall_own, v
 def moment_pair(kern, a, b, rho_b, x, y, period, m, rho, sx, sy, ex, ey, vprm):
     """The operator's ``pair`` on the quadratic q(r) = ((r - r_a) . s)^2 / 2 e centred at a
     (q_a = 0, so dv = -(r_ab . s)^2 / 2 e), projected on e: a's share of its second moment."""
-    g00, g01, g10, g11 = kern[2], kern[3], kern[4], kern[5]
     rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-    ua = g00[a] * rx + g01[a] * ry
-    va = g10[a] * rx + g11[a] * ry
-    ub = g00[b] * rx + g01[b] * ry
-    vb = g10[b] * rx + g11[b] * ry
+    qa2, qb2 = kernel_coordinates(kern, a, b, rx, ry)
     rs = rx * sx[a] + ry * sy[a]
     q = -0.5 * rs * rs
-    tx, ty = pair(rx, ry, q * ex[a], q * ey[a], gx, gy, rho[a], rho_b, m[b],
-                  ua * ua + va * va, ub * ub + vb * vb, vprm)
+    tx, ty = pair(rx, ry, q * ex[a], q * ey[a], gx, gy, rho[a], rho_b, m[b], qa2, qb2, vprm)
     return tx * ex[a] + ty * ey[a]
 
 
