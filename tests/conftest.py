@@ -158,3 +158,14 @@ def use_registries(monkeypatch):
 @pytest.fixture
 def fake_registries(use_registries):
     return use_registries(FAKE_PLUGINS)
+
+
+@pytest.fixture
+def one_thread():
+    """One numba thread, as sphlab run uses by default (and the same bits)."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(before)

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numba
 import numpy as np
 import pytest
 
@@ -58,13 +57,7 @@ INVARIANT = {
 }
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    """One numba thread, as sphlab run uses by default (and the same bits)."""
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
-    yield
-    numba.set_num_threads(before)
+pytestmark = pytest.mark.usefixtures("one_thread")  # tests/conftest.py
 
 
 def boosted(config: str, overrides, uf: float, t_end: float = T_END, every: float = EVERY):
