@@ -153,10 +153,8 @@ class Annulus(Scene):
 
     def profile(self, st):
         nf, p = st.nf, st.p
-        r, ut = azimuthal_velocity(p.x[:nf], p.y[:nf], p.vx[:nf], p.vy[:nf], 0.0, 0.0)
-        edges = bin_edges(self.params.r_in, self.params.r_out, self._dr()[1])
-        centers, mean, _ = bin_profile(r, ut, edges)
-        return centers, mean
+        _, ut = azimuthal_velocity(p.x[:nf], p.y[:nf], p.vx[:nf], p.vy[:nf], 0.0, 0.0)
+        return self.planes(st, ut)
 
     def escaped(self, st) -> int:
         """Fluid particles past the first wall-particle ring (half a spacing beyond a wall)."""

@@ -100,10 +100,7 @@ class ChannelScene(Scene):
 
     def profile(self, st):
         """Bin centres and the binned vx - Uf: the streamwise velocity in the flow's frame."""
-        nf = st.nf
-        edges = bin_edges(0.0, self.params.height, self._grid()[3])
-        centers, mean, _ = bin_profile(st.p.y[:nf], st.p.vx[:nf] - self.frame()[0], edges)
-        return centers, mean
+        return self.planes(st, st.p.vx[: st.nf] - self.frame()[0])
 
     def planes(self, st, values):
         nf = st.nf
