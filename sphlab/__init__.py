@@ -7,5 +7,11 @@ __version__ = "0.8.0"
 
 from . import cache as _cache  # noqa: E402
 
-# Before any compiled function is loaded: drop cached code compiled from older sources.
+# Before any compiled function is defined: caches that can be written (else a temporary
+# folder, said in one line), then drop cached code compiled from older sources.
+_moved = _cache.fall_back_if_unwritable()
+if _moved:
+    import sys as _sys
+
+    print(_moved, file=_sys.stderr)
 _cache.ensure_fresh()

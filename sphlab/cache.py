@@ -29,6 +29,52 @@ def root() -> Path:
     return Path(os.environ.get("SPHLAB_CACHE_DIR") or Path.home() / ".cache" / "sphlab")
 
 
+def _writable(folder: Path) -> bool:
+    """Whether files can be created in ``folder`` (made if missing), tested as numba tests it."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=folder).close()
+        return True
+    except OSError:
+        return False
+
+
+def _numba_user_dir() -> Path:
+    from numba.misc.appdirs import AppDirs
+
+    return Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+
+
+def fall_back_if_unwritable() -> str | None:
+    """Point the caches at a temporary folder when their own places cannot be written.
+
+    numba caches next to the source, else in the user's cache folder, and otherwise fails at
+    import ("no locator available"); sphlab's own cache is in the home folder. A shared
+    install, a service account without a home or a read-only container can write neither, so
+    both go to ``$TMPDIR/sphlab-<uid>`` and this returns the one line that says so (None when
+    nothing had to move). Runs at ``import sphlab``, before any compiled function is defined.
+    """
+    moved = []
+    if not os.environ.get("NUMBA_CACHE_DIR") and not (
+            _writable(PACKAGE / "__pycache__") or _writable(_numba_user_dir())):
+        moved.append(("NUMBA_CACHE_DIR", "numba"))
+    if not os.environ.get("SPHLAB_CACHE_DIR") and not _writable(root()):
+        moved.append(("SPHLAB_CACHE_DIR", "sphlab"))
+    if not moved:
+        return None
+    where = " and ".join("sphlab's package folder" if v == "NUMBA_CACHE_DIR" else str(root())
+                         for v, _ in moved)
+    fallback = Path(tempfile.gettempdir()) / f"sphlab-{os.getuid()}"
+    for var, sub in moved:
+        os.environ[var] = str(fallback / sub)  # subprocesses (study workers) inherit it
+    if any(var == "NUMBA_CACHE_DIR" for var, _ in moved):
+        from numba.core import config
+
+        config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]  # numba read the variable at import
+    return (f"sphlab: cannot write {where}: compiled code is cached in {fallback} "
+            f"(set NUMBA_CACHE_DIR and SPHLAB_CACHE_DIR to choose)")
+
+
 def stamp_path() -> Path:
     """The stamp of this checkout's caches (one per package directory, so that two checkouts
     on one machine do not clear each other's)."""

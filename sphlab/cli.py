@@ -411,6 +411,9 @@ def main(argv: list[str] | None = None) -> int:
     except PluginError as exc:
         print(f"plugin error: {exc}", file=sys.stderr)
         return 3
+    except PermissionError as exc:  # a file or folder the user may not read: theirs to fix
+        print(f"error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

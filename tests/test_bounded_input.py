@@ -5,8 +5,9 @@ The commands run as real processes (the time includes Python's start and sphlab'
 time bounded is the command's CPU time (user + system, its children included): the work it
 does before it refuses, which a machine busy with other work does not inflate as it does the
 wall clock (5.6-6.4 s of wall clock for 2-3 s of work in a CI run beside two simulations). The
-unwritable --out cases run as an unprivileged user when the tests run as root, for whom
-permission bits do not apply.
+permission cases run with every capability dropped when the tests run as root (for whom
+permission bits do not otherwise apply): the same user, so the checkout stays reachable
+wherever it was cloned, a 0700 home included.
 """
 
 from __future__ import annotations
@@ -28,14 +29,15 @@ from sphlab.errors import UserError
 ROOT = Path(__file__).resolve().parents[1]
 SPHLAB = Path(sys.executable).with_name("sphlab")
 LIMIT_S = 5.0
+# util-linux's setpriv with empty bounding and inheritable sets: root keeps its uid (and so its
+# way into the checkout) but loses CAP_DAC_OVERRIDE, so permission bits apply to it as to a user
+DROP_CAPABILITIES = ([shutil.which("setpriv") or "setpriv", "--bounding-set=-all",
+                      "--inh-caps=-all"] if os.geteuid() == 0 else [])
 
 
-def sphlab(*args, cwd=None, user=None, timeout=60) -> tuple[int, str, float]:
-    env = dict(os.environ, SPHLAB_KEEP_CACHE="1")  # another user may not rewrite our caches
-    prefix = []
-    if user is not None:  # util-linux's setpriv: drops root for the command, as a user has it
-        prefix = [shutil.which("setpriv"), f"--reuid={user}", f"--regid={user}", "--clear-groups"]
-        env["HOME"] = tempfile.gettempdir()
+def sphlab(*args, cwd=None, unprivileged=False, timeout=60) -> tuple[int, str, float]:
+    env = dict(os.environ, SPHLAB_KEEP_CACHE="1")
+    prefix = DROP_CAPABILITIES if unprivileged else []
     t0 = _children_cpu()
     proc = subprocess.run([*prefix, str(SPHLAB), *map(str, args)], capture_output=True,
                           text=True, cwd=cwd or ROOT, env=env, timeout=timeout)
@@ -193,13 +195,19 @@ def test_a_huge_grid_is_refused_before_it_is_expanded_unless_max_runs_allows(tmp
 
 @pytest.fixture
 def unprivileged():
-    """(uid, a folder that uid can reach) for permission tests: as root, nobody's."""
-    if os.geteuid() == 0 and not shutil.which("setpriv"):
-        pytest.skip("root, and no setpriv to drop it with: permissions would not apply")
+    """A folder for permission tests, once it is checked that its modes bind the commands."""
     base = Path(tempfile.mkdtemp(prefix="sphlab-perm-"))
-    base.chmod(0o755)
     try:
-        yield (65534 if os.geteuid() == 0 else None), base
+        if DROP_CAPABILITIES:
+            locked = base / "locked"
+            locked.mkdir(mode=0o555)
+            probe = subprocess.run([*DROP_CAPABILITIES, "mkdir", str(locked / "x")],
+                                   capture_output=True, text=True)
+            if probe.returncode == 0 or not shutil.which("setpriv"):
+                pytest.skip("root, and setpriv cannot drop its capabilities here: permission "
+                            f"bits would not apply ({probe.stderr.strip() or 'no setpriv'})")
+            locked.rmdir()
+        yield base
     finally:
         for p in [base, *base.rglob("*")]:
             if p.is_dir():
@@ -211,13 +219,35 @@ def unprivileged():
 @pytest.mark.parametrize("mode, sub", [(0o555, ""), (0o555, "new/deeper"), (0o333, "")],
                          ids=["read-only", "below-read-only", "unlistable"])
 def test_an_unwritable_out_is_refused_up_front(unprivileged, command, mode, sub):
-    user, base = unprivileged
+    base = unprivileged
     out_dir = base / "out"
     out_dir.mkdir()
     out_dir.chmod(mode)
     out = out_dir / sub if sub else out_dir
     target = ["configs/rayleigh.yaml"] if command == "run" else ["studies/quick.yaml"]
-    msg = one_error(*sphlab(command, *target, "--out", out, user=user))
+    msg = one_error(*sphlab(command, *target, "--out", out, unprivileged=True))
     assert f"--out {out}: cannot write there" in msg and "Permission denied" in msg
     out_dir.chmod(0o755)
     assert listing(out_dir) == []
+
+
+STUDY = "name: t\ncases:\n  - name: a\n    base: c/rayleigh.yaml\n"
+
+
+@pytest.mark.parametrize("command", ["run", "study", "study --dry-run"])
+@pytest.mark.parametrize("what", ["file", "folder"])
+def test_a_config_or_study_that_cannot_be_read_is_one_line(unprivileged, command, what):
+    """Its file unreadable (mode 000) or its folder not enterable: one line, exit 2."""
+    base = unprivileged
+    (base / "c").mkdir()
+    config = base / "c" / "rayleigh.yaml"
+    shutil.copy(ROOT / "configs" / "rayleigh.yaml", config)
+    (base / "s.yaml").write_text(STUDY)
+    target = "c/rayleigh.yaml" if command == "run" else "s.yaml"
+    locked = config if what == "file" else base / "c"
+    locked.chmod(0o000)
+    msg = one_error(*sphlab(*command.split(), target, "--out", base / "out", cwd=base,
+                            unprivileged=True))
+    assert "rayleigh.yaml" in msg and "Permission denied" in msg, msg
+    locked.chmod(0o755)
+    assert not (base / "out").exists()

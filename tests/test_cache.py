@@ -81,3 +81,53 @@ def test_a_cache_the_user_cannot_remove_does_not_stop_the_import(caches, monkeyp
     monkeypatch.setattr(cache, "source_key", lambda: "changed")
     assert cache.ensure_fresh() is True
     assert all(f.exists() for f in files)
+
+
+def _read_only_copy(tmp_path: Path) -> Path:
+    """sphlab's source in a folder nobody may write (a shared install), compiled caches left out."""
+    import shutil
+
+    site = tmp_path / "site"
+    shutil.copytree(cache.PACKAGE, site / "sphlab",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    for p in sorted(site.rglob("*"), reverse=True):
+        p.chmod(0o555 if p.is_dir() else 0o444)
+    site.chmod(0o555)
+    return site
+
+
+def test_an_install_and_home_that_cannot_be_written_fall_back_to_a_temporary_cache(tmp_path):
+    """numba's "no locator available" would fail the import: the caches move, said in one line."""
+    import subprocess
+    import sys
+
+    from tests.test_bounded_input import DROP_CAPABILITIES
+
+    site = _read_only_copy(tmp_path)
+    home = tmp_path / "home"
+    home.mkdir(mode=0o555)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("NUMBA_CACHE_DIR", "SPHLAB_CACHE_DIR", "XDG_CACHE_HOME", "SPHLAB_KEEP_CACHE")}
+    env.update(HOME=str(home), TMPDIR=str(scratch), PYTHONPATH=str(site), PYTHONDONTWRITEBYTECODE="1")
+    code = ("import numpy as np, sphlab, sphlab.space as s; "
+            "assert sphlab.__file__.startswith(%r), sphlab.__file__; "
+            "print(s.min_image(np.float64(0.9), np.float64(1.0)))" % str(site))
+    try:
+        if DROP_CAPABILITIES:
+            probe = subprocess.run([*DROP_CAPABILITIES, "mkdir", str(home / "x")], capture_output=True)
+            if probe.returncode == 0:
+                pytest.skip("root, and setpriv cannot drop its capabilities: modes would not apply")
+        proc = subprocess.run([*DROP_CAPABILITIES, sys.executable, "-c", code], env=env, cwd=scratch,
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        lines = proc.stderr.strip().splitlines()
+        fallback = scratch / f"sphlab-{os.getuid()}"
+        assert len(lines) == 1 and "cannot write" in lines[0] and str(fallback) in lines[0], lines
+        assert float(proc.stdout) == pytest.approx(-0.1)
+        assert any(fallback.rglob("*.nbi")), "numba cached nothing in the fallback"
+    finally:
+        for p in [site, *site.rglob("*"), home]:
+            if p.is_dir():
+                p.chmod(0o755)

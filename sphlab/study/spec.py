@@ -316,6 +316,9 @@ def resolve_base(base: str, study_path: str | Path | None) -> Path:
         return p
     here = Path(study_path).resolve().parent if study_path else Path.cwd()
     for root in (here, here.parent, Path.cwd()):
-        if (root / p).exists():
+        try:
+            if (root / p).exists():
+                return root / p
+        except PermissionError:  # it is there but cannot be reached: load_yaml says so in a line
             return root / p
     return p  # load_yaml names it: "no such file"
