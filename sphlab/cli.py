@@ -250,6 +250,11 @@ def _cmd_study(args) -> int:
 def _cmd_report(args) -> int:
     from .study.cli import report_main
 
+    if (args.dir is None) == (args.compare is None):
+        raise UserError("report: give DIR, or --compare A B (not both)")
+    if args.compare is None and (args.metrics or args.csv):
+        raise UserError("report: --metrics and --csv go with --compare A B")
+
     return report_main(args)
 
 
@@ -339,8 +344,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_study_scale_options(s)
     s.set_defaults(func=_cmd_study)
 
-    s = sub.add_parser("report", help="rebuild a study's report and figures from its results")
-    s.add_argument("dir", metavar="DIR")
+    s = sub.add_parser("report", help="rebuild a study's report and figures from its results, "
+                                      "or compare two studies")
+    s.add_argument("dir", metavar="DIR", nargs="?")
+    s.add_argument("--compare", nargs=2, metavar=("A", "B"),
+                   help="what B moved against A, metric by metric per case (study directories "
+                        "or results.csv files)")
+    s.add_argument("--metrics", type=lambda v: [m for m in v.split(",") if m],
+                   help="with --compare: only these metrics (comma-separated; default: all)")
+    s.add_argument("--rtol", type=float, default=1e-9,
+                   help="with --compare: a relative change up to this is no change")
+    s.add_argument("--csv", metavar="FILE", help="with --compare: also write the table here")
     s.set_defaults(func=_cmd_report)
 
     s = sub.add_parser("bench", help="measure speed against a C reference")
@@ -379,8 +393,10 @@ DESCRIPTIONS = {
     "study": ("Run a sweep of configs in parallel into DIR, resuming what is done, then write "
               "results.csv, report.md and figures. STUDY is a path or a shipped name.",
               "sphlab study quick --dry-run\n  sphlab study studies/paper.yaml --workers 2"),
-    "report": ("Rebuild a study's results.csv, report.md and figures from its run directories.",
-               "sphlab report results/quick"),
+    "report": ("Rebuild a study's results.csv, report.md and figures from its run directories; "
+               "or, with --compare A B, show what B moved against A, metric by metric per "
+               "case, runs matched on their case, seed and swept keys.",
+               "sphlab report --compare docs/paper results/paper"),
     "bench": ("Measure the steps' speed against a C reference implementation.",
               "sphlab bench --quick"),
     "cache": ("Show numba's compiled-code caches, or delete them.", "sphlab cache --clear"),

@@ -222,8 +222,79 @@ def test_a_key_names_both_columns_when_they_share_a_value_name():
     firsts = pd.DataFrame({"case": ["m4", "elliptic", "wcsph", "wcsph"],
                            "kernel.name": ["m4", "elliptic", "m4", "elliptic"]})
     handles, labels = figs.Encoding(firsts, ["case", "kernel.name"]).key()
-    assert labels == ["case m4", "case elliptic", "case wcsph", "kernel m4", "kernel elliptic"]
+    assert labels == ["colour: case", "  case m4", "  case elliptic", "  case wcsph",
+                      "marker: kernel", "  kernel m4", "  kernel elliptic"]
     assert len(set(labels)) == len(labels) == len(handles)
+
+
+def test_each_channel_of_a_key_has_glyphs_of_its_own():
+    """colour, marker and fill: no entry of one channel drawn like an entry of another (the
+    0.7.0 key drew "m4" and "axes fixed" as the same filled circle)."""
+    from matplotlib.patches import Patch
+
+    firsts = pd.DataFrame({"scheme.name": ["dh", "dh", "edac", "dh"],
+                           "orientation.name": ["fixed", "shear", "fixed", "fixed"],
+                           "kernel.name": ["elliptic", "elliptic", "m4", "m4"],
+                           "viscosity.name": ["transformed", "transformed", "transformed", "morris"]})
+    enc = figs.Encoding(firsts, list(firsts.columns), colour="scheme.name")
+    assert [c[0] for c in enc.channels] == ["scheme.name", "orientation.name", "kernel.name"]
+    handles, labels = enc.key()
+    sections = [i for i, lab in enumerate(labels) if not lab.startswith("  ")]
+    assert [labels[i].split(":")[0] for i in sections] == ["colour", "marker", "fill"]
+    glyphs = []
+    for a, b in zip(sections, sections[1:] + [len(labels)]):
+        hs = handles[a + 1:b]
+        glyphs.append({(type(h).__name__, getattr(h, "get_marker", lambda: "")(),
+                        getattr(h, "get_fill", lambda: None)()) for h in hs})
+    assert all(not (x & y) for x, y in itertools.combinations(glyphs, 2)), glyphs
+    assert all(isinstance(h, Patch) for h in handles[sections[2] + 1:])
+    styles = {enc.style(r, k)["marker"] + str(enc.style(r, k).get("mfc"))
+              + str(enc.style(r, k)["color"]) for k, (_, r) in enumerate(firsts.iterrows())}
+    assert len(styles) == len(firsts)  # every series told apart
+
+
+def _two_flow_table() -> pd.DataFrame:
+    """Two flows whose costs never overlap (a point's cost tells its flow), three schemes."""
+    rows = []
+    for scene, c0 in (("rayleigh", 1.0), ("taylor_green", 100.0)):
+        for k, scheme in enumerate(["density_homogenization", "wcsph", "edac"]):
+            for j, dt in enumerate([0.1, 0.05, 0.025]):
+                rows.append({"case": f"{scene}_{scheme}", "scene.name": scene,
+                             "scheme.name": scheme, "scheme.dt": dt, "status": "ok", "seed": 0,
+                             "loop_time_s": c0 * (1 + k) * 2 ** j,
+                             "nu_eff_ratio": 1 + 0.3 / (1 + k + j) * (1 if scene == "rayleigh" else 0.1)})
+    df = pd.DataFrame(rows)
+    df["run_id"] = [f"r{i:03d}" for i in range(len(df))]
+    return df
+
+
+def test_cost_accuracy_chart_one_flow_per_panel(tmp_path, checked, monkeypatch):
+    """Each panel holds the runs of one flow, titled by it, with a front of its own."""
+    from sphlab.study.spec import SpeedAccuracyFigure
+
+    df = _two_flow_table()
+    seen = {}
+    save = figs._save
+
+    def keep(fig, path):
+        seen["panels"] = [(ax.get_title(), [tuple(p) for coll in ax.collections
+                                            for p in np.asarray(coll.get_offsets())],
+                           sum(1 for t in ax.texts if t.get_text().isdigit()))
+                          for ax in fig.axes if ax.get_visible()]
+        save(fig, path)
+
+    monkeypatch.setattr(figs, "_save", keep)
+    opts = SpeedAccuracyFigure(cost="loop_time_s", metric="nu_eff_ratio", target=1.0)
+    drawn = figs.speed_accuracy(df, ["scheme.dt"], opts, tmp_path)
+    assert drawn and not checked["speed_accuracy.png"]
+    assert "rayleigh: 1:" in drawn[0][1] and "taylor_green: 1:" in drawn[0][1]
+    assert [t for t, _, _ in seen["panels"]] == ["rayleigh", "taylor_green"]
+    for title, points, numbered in seen["panels"]:
+        flows = {"rayleigh" if c < 50 else "taylor_green" for c, _ in points}
+        assert flows == {title}, (title, flows)  # no run of another flow in this panel
+        own = df[df["scene.name"] == title]
+        err = (own["nu_eff_ratio"] - 1).abs().to_numpy()
+        assert numbered == len(figs.pareto_front(own["loop_time_s"].to_numpy(), err))
 
 
 def _convergence_table() -> pd.DataFrame:

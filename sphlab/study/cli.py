@@ -38,6 +38,11 @@ def study_main(args) -> int:
 
 
 def report_main(args) -> int:
+    if args.compare:
+        from .compare import compare_main
+
+        print(compare_main(*args.compare, metrics=args.metrics, rtol=args.rtol, csv=args.csv))
+        return 0
     from .runner import rebuild_report
 
     path = rebuild_report(args.dir)

@@ -33,6 +33,7 @@ import pandas as pd  # noqa: E402
 from ..diagnostics.fits import delta_thickness  # noqa: E402
 from ..files import atomic_path  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
 
 from .frame import (BARE, STATUS_ORDER, _part, distinct_columns, fmt, label, short,  # noqa: E402
                     numeric, readable, series_columns)
@@ -84,61 +85,77 @@ MAX_SERIES = 8  # more series than this in one axes: one panel per value of a co
 
 
 class Encoding:
-    """Colour by one column, marker by a second, open or filled marker by a third (two
-    values), when that tells every series apart; else a colour and marker per series."""
+    """Colour by one column, marker by the next (or by the combinations of the rest), open or
+    filled by a column of two values, when that tells every series apart; else a colour and
+    marker per series."""
 
-    def __init__(self, firsts: pd.DataFrame, cols: list[str]):
-        self.cols, self.values = [], {}
-        n = {c: len({fmt(v) for v in firsts[c]}) for c in cols}
-        by_n = sorted(cols, key=lambda c: -n[c])
-        fill = [c for c in reversed(by_n) if n[c] == 2][:1] if len(cols) == 3 else []
-        rest = [c for c in by_n if c not in fill]
-        if len(cols) <= 3 and rest and n[rest[0]] <= 10 and \
-                (len(rest) < 2 or n[rest[1]] <= len(MARKERS)):
-            self.cols = rest + fill  # colour, marker, fill
-            for c in self.cols:
-                self.values[c] = list(dict.fromkeys(fmt(v) for v in firsts[c]))
+    def __init__(self, firsts: pd.DataFrame, cols: list[str], colour: str | None = None):
+        self.cols, self.channels, self.values = [], [], []
         self.firsts = firsts
+        n = {c: len({fmt(v) for v in firsts[c]}) for c in cols}
+        by_n = sorted(cols, key=lambda c: (c != colour, -n[c]))
+        if not by_n or n[by_n[0]] > 10:
+            return
+        rest = by_n[1:]
+        two = sorted((c for c in rest if n[c] == 2), key=lambda c: (c != "kernel.name", -rest.index(c)))
+        fill = two[:1] if len(rest) >= 2 else []  # the kernel, circular or elliptic, first
+        marker = tuple(c for c in rest if c not in fill)
+        channels = [(by_n[0],)] + ([marker] if marker else []) + ([tuple(fill)] if fill else [])
+        values = [list(dict.fromkeys(self._value(r, ch) for _, r in firsts.iterrows()))
+                  for ch in channels]
+        if len(values) > 1 and len(values[1]) > len(MARKERS):
+            return
+        self.channels, self.values = channels, values
+        self.cols = [c for ch in channels for c in ch]
+
+    @staticmethod
+    def _value(row, channel: tuple) -> tuple:
+        return tuple(fmt(row[c]) for c in channel)
 
     def style(self, row, k: int) -> dict:
         if not self.cols:
             return _style(k)
-        idx = [self.values[c].index(fmt(row[c])) for c in self.cols]
+        idx = [vals.index(self._value(row, ch)) for ch, vals in zip(self.channels, self.values)]
         st = {"color": plt.get_cmap("tab10")(idx[0] % 10),
               "marker": MARKERS[idx[1]] if len(idx) > 1 else "o"}
         if len(idx) > 2 and idx[2] == 1:
             st["mfc"] = "none"
         return st
 
-    def _names(self) -> dict[str, list[str]]:
-        """Each column's value names; where two columns share a name (a case named after its
-        kernel), both say which column they are, or one key entry would hide the other."""
-        names = {}
-        for c in self.cols:
-            rows = {fmt(r[c]): r for _, r in self.firsts.iterrows()}
-            names[c] = [_value_name(rows[v], c) for v in self.values[c]]
-        bare = dict(names)
-        for c in self.cols:
-            others = {n for d in self.cols if d != c for n in bare[d]}
-            if others & set(bare[c]):
-                names[c] = [f"{short(c)} {n}" if c in BARE else n for n in bare[c]]
+    def _names(self) -> list[list[str]]:
+        """Each channel's value names; where two one-column channels share a name (a case
+        named after its kernel), both say which column they are, or one key entry would
+        hide the other."""
+        rows = [{self._value(r, ch): r for _, r in self.firsts.iterrows()} for ch in self.channels]
+        names = [[_value_name(rows[j][v], ch[0]) if len(ch) == 1 else label(rows[j][v], list(ch))
+                  for v in vals] for j, (ch, vals) in enumerate(zip(self.channels, self.values))]
+        bare = [list(n) for n in names]
+        for j, ch in enumerate(self.channels):
+            others = {x for i in range(len(bare)) if i != j for x in bare[i]}
+            if len(ch) == 1 and ch[0] in BARE and others & set(bare[j]):
+                names[j] = [f"{short(ch[0])} {x}" for x in bare[j]]
         return names
 
     def key(self) -> tuple[list, list]:
-        """Legend entries for the columns: coloured squares, grey markers, open/filled."""
+        """Legend entries, a titled section per channel, each drawn with a glyph of its own:
+        colour as a line swatch, marker as a grey marker, fill as a filled or open box, so that
+        no entry of one channel looks like an entry of another."""
         handles, labels = [], []
         names = self._names()
-        for j, c in enumerate(self.cols):
-            for k, v in enumerate(self.values[c]):
+        kinds = ("colour", "marker", "fill")
+        for j, ch in enumerate(self.channels):
+            handles.append(Line2D([], [], ls="", marker=""))
+            labels.append(f"{kinds[j]}: {', '.join(short(c) for c in ch)}")
+            for k in range(len(self.values[j])):
                 if j == 0:
-                    h = Line2D([], [], ls="", marker="s", color=plt.get_cmap("tab10")(k % 10))
+                    h = Line2D([], [], lw=3, color=plt.get_cmap("tab10")(k % 10))
                 elif j == 1:
                     h = Line2D([], [], ls="", marker=MARKERS[k], color="0.35")
                 else:
-                    h = Line2D([], [], ls="", marker="o", color="0.35",
-                               mfc="none" if k else "0.35")
+                    h = Patch(facecolor="none" if k else "0.35", edgecolor="0.35")
                 handles.append(h)
-                labels.append(names[c][k])
+                fill = (" (filled)" if k == 0 else " (open)") if j == 2 else ""
+                labels.append(f"  {names[j][k]}{fill}")
         return handles, labels
 
 
@@ -282,14 +299,53 @@ def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
 
 
 def _plain_log_ticks(axis) -> None:
-    """Ticks at 1, 2, 5 per decade, written as plain numbers: matplotlib's default labels
-    every minor tick in 10^x notation on a range of one or two decades, and they overlap."""
-    axis.set_major_locator(mticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+    """Ticks at 1, 2, 5 per decade (every integer multiple on a range under a decade, where
+    1, 2, 5 may leave one tick), written as plain numbers: matplotlib's default labels every
+    minor tick in 10^x notation on a range of one or two decades, and they overlap."""
+    lo, hi = sorted(axis.get_view_interval())
+    narrow = lo > 0 and hi / lo < 10
+    axis.set_major_locator(mticker.LogLocator(subs=tuple(range(1, 10)) if narrow
+                                              else (1.0, 2.0, 5.0)))
     axis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
     axis.set_minor_formatter(mticker.NullFormatter())
 
 
+def _flows(df: pd.DataFrame) -> list[tuple[str | None, pd.DataFrame]]:
+    """(scene, its runs) per flow, in the order of first appearance; one unnamed when the
+    table does not say which flow a run is."""
+    if "scene.name" not in df.columns or df["scene.name"].isna().all():
+        return [(None, df)]
+    return [(sc, df[df["scene.name"] == sc]) for sc in dict.fromkeys(df["scene.name"].dropna())]
+
+
+def _front_panel(ax, sub: pd.DataFrame, series, groups, numeric_axes) -> list[str]:
+    """One flow's runs and its own Pareto front, numbered; returns the front's names."""
+    for part, style, lab in series:
+        pts = part.loc[part.index.intersection(sub.index)]
+        if pts.empty:
+            continue
+        h = ax.scatter(pts["_cost"], pts["_err"].clip(lower=1e-6), s=18, label=lab,
+                       color=style["color"], marker=style["marker"],
+                       facecolors="none" if style.get("mfc") == "none" else style["color"])
+        h._series = True
+    front = pareto_front(sub["_cost"].to_numpy(), sub["_err"].to_numpy())
+    fc, fe = sub["_cost"].to_numpy()[front], sub["_err"].clip(lower=1e-6).to_numpy()[front]
+    ax.step(fc, fe, where="post", color="k", lw=1)
+    ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front (numbered)")
+    for k, (c, e) in enumerate(zip(fc, fe), 1):  # numbers, named in the caption
+        # alternately above-right and below-left: neighbours on a steep front do not overlap
+        ax.annotate(str(k), (c, e), xytext=(5, 3) if k % 2 else (-10, -11),
+                    textcoords="offset points", fontsize=7)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        _plain_log_ticks(axis)
+    return _front_names(sub.iloc[front], groups, numeric_axes)
+
+
 def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
+    """Cost against error, one panel per flow with its own front: an error on one flow says
+    nothing about an error on another, so no front may rank runs of two flows."""
     df = _chosen(df, opts)
     if opts.metric not in df.columns or opts.cost not in df.columns:
         return []
@@ -300,37 +356,38 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     if ok.empty:
         return []
     numeric_axes = _numeric_axes(ok, swept)
-    groups = series_columns(ok, swept, exclude=("seed",) + tuple(numeric_axes))
-    # one axes: the front compares every run with every other
-    fig, panels, enc = _series_axes(ok, groups, facets=False)
-    ax, series = panels[0]
-    for sub, style, lab in series:
-        h = ax.scatter(sub["_cost"], sub["_err"].clip(lower=1e-6), s=18, label=lab,
-                       color=style["color"], marker=style["marker"],
-                       facecolors="none" if style.get("mfc") == "none" else style["color"])
-        h._series = True
-    front = pareto_front(ok["_cost"].to_numpy(), ok["_err"].to_numpy())
-    fc, fe = ok["_cost"].to_numpy()[front], ok["_err"].clip(lower=1e-6).to_numpy()[front]
-    ax.step(fc, fe, where="post", color="k", lw=1)
-    ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front (numbered)")
-    names = _front_names(ok.iloc[front], groups, numeric_axes)
-    for k, (c, e) in enumerate(zip(fc, fe), 1):  # numbers, named in the caption
-        # alternately above-right and below-left: neighbours on a steep front do not overlap
-        ax.annotate(str(k), (c, e), xytext=(5, 3) if k % 2 else (-10, -11),
-                    textcoords="offset points", fontsize=7)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    for axis in (ax.xaxis, ax.yaxis):
-        _plain_log_ticks(axis)
-    ax.set_xlabel(readable(opts.cost))
-    ax.set_ylabel(f"error |{opts.metric} - {opts.target:g}|")
+    groups = series_columns(ok, swept, exclude=("seed", "scene.name") + tuple(numeric_axes))
+    if "scheme.name" in groups and "case" in groups:  # a series per scheme and plugins
+        groups.remove("case")
+    parts, cols = _series_labels(ok, groups)
+    firsts = pd.DataFrame([sub.iloc[0] for _, sub in parts]) if parts else ok.head(0)
+    enc = Encoding(firsts, cols, colour="scheme.name") if groups else Encoding(firsts, [])
+    series = [(sub, enc.style(sub.iloc[0], k), label(sub.iloc[0], cols) if groups else None)
+              for k, (_, sub) in enumerate(parts)]
+    flows = _flows(ok)
+    ncols = min(len(flows), 3)
+    nrows = -(-len(flows) // ncols)
+    fig, axes = _figure(ncols, nrows, width=6.0 if ncols == 1 else 3.8 * ncols + 2.0,
+                        height=4.2 if nrows == 1 else 3.4 * nrows)
+    for ax in axes.ravel()[len(flows):]:
+        ax.set_visible(False)
+    fronts, panels = [], []
+    for ax, (scene, sub) in zip(axes.ravel(), flows):
+        names = _front_panel(ax, sub, series, groups, numeric_axes)
+        listed = ", ".join(f"{k}: {n}" for k, n in enumerate(names, 1))
+        fronts.append(f"{scene}: {listed}" if scene else listed)
+        if scene:
+            ax.set_title(scene, fontsize=9)
+        ax.set_xlabel(readable(opts.cost), fontsize=8)
+        ax.set_ylabel(f"error |{opts.metric} - {opts.target:g}|", fontsize=8)
+        panels.append((ax, series))
     _key_legend(fig, panels, enc)
     _save(fig, out / "speed_accuracy.png")
-    listed = "; ".join(f"{k}: {n}" for k, n in enumerate(names, 1))
     return [("speed_accuracy.png", f"{readable(opts.cost)} against |{opts.metric} - "
-                                   f"{opts.target:g}| for the runs that finished; circled: the "
-                                   f"Pareto front (no run is both cheaper and more accurate), "
-                                   f"cheapest first: {listed}")]
+                                   f"{opts.target:g}| for the runs that finished, one panel per "
+                                   f"flow; circled: that flow's Pareto front (no run of the flow "
+                                   f"is both cheaper and more accurate), cheapest first: "
+                                   f"{'; '.join(fronts)}")]
 
 
 def _front_names(front: pd.DataFrame, groups: list[str], numeric_axes: list[str]) -> list[str]:
