@@ -28,7 +28,11 @@ The cases of issue 6, medians of repeats, one thread unless a case says otherwis
 pairs/s counts ordered pairs (a, b) with |r_ab| < 2h, the self pair included: about 11 per
 particle at h/dx = 1.0 and 21 at 1.3, the convention of issue 6's reference table.
 ``ratio_to_c`` is sphlab's throughput over the C reference's (1 = as fast as C; the C
-reference always runs on one thread). Each case also records the 1-minute load average:
+reference always runs on one thread). The reference is built with numba's floating-point
+semantics (``C_FLAGS``; ``$CC`` may carry words of its own, ``$CFLAGS`` follow sphlab's) and
+checked to be vectorised: its density pass against a scalar build of the same source on the
+same particles must gain ``VECTOR_GAIN``, else the bench says so and marks every ratio to it
+with ``*``. Each case also records the 1-minute load average:
 other processes on the machine make every figure slower, so read them with it.
 """
 
@@ -39,6 +43,7 @@ import json
 import math
 import os
 import resource
+import shlex
 import shutil
 import statistics
 import subprocess
@@ -56,7 +61,15 @@ from .errors import UserError
 DATA = Path(__file__).resolve().parent / "data"
 C_SOURCE = DATA / "density_ref.c"
 RAYLEIGH = DATA / "configs" / "rayleigh.yaml"
-C_FLAGS = ["-O3", "-march=native", "-fno-math-errno", "-fopenmp-simd"]
+# numba's floating-point semantics (LLVM: no FP traps, no errno, no contraction into FMA unless
+# asked), so that the reference is vectorised as the compiled loops can be and computes the same
+# sums: gcc, trapping math on by default, leaves the branchless kernel scalar (2-4x slower).
+C_FLAGS = ["-O3", "-march=native", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off",
+           "-fopenmp-simd"]
+# The same build without vectorisation, per compiler family: the self-check's baseline.
+SCALAR_FLAGS = {"gcc": ["-fno-tree-vectorize", "-fno-tree-slp-vectorize"],
+                "clang": ["-fno-vectorize", "-fno-slp-vectorize"]}
+VECTOR_GAIN = 2.0  # the vectorised kernel against its scalar build, at least: else not tuned
 JITTER = 0.05  # the workload's lattice jitter, in units of the spacing
 SEARCH = "neighbour search + density"
 DENSITY = "density only"
@@ -101,34 +114,94 @@ def lattice(n: int, seed: int = 0):
 # The C reference
 
 
-class CReference:
-    """sphlab/data/density_ref.c, compiled into a temporary directory and called with ctypes."""
+def _c_command() -> tuple[list[str] | None, str]:
+    """(the compiler command with its own words, '') from $CC (which may carry flags, as make
+    allows) or the first of cc, gcc, clang on PATH; (None, why) when there is none."""
+    if os.environ.get("CC"):
+        try:
+            words = shlex.split(os.environ["CC"])
+        except ValueError as exc:
+            return None, f"CC={os.environ['CC']!r}: {exc}"
+        if not words or not shutil.which(words[0]):
+            return None, f"CC={os.environ['CC']!r}: {words[0] if words else 'empty'} not found"
+        return words, ""
+    cc = next(filter(None, map(shutil.which, ("cc", "gcc", "clang"))), None)
+    return ([cc], "") if cc else (None, "no C compiler (cc, gcc or clang) on PATH")
 
-    def __init__(self, lib, tmp, command: list[str]):
+
+def _family(cc: list[str]) -> str:
+    try:
+        out = subprocess.run([*cc, "--version"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.TimeoutExpired):
+        out = ""
+    return "clang" if "clang" in out.lower() else "gcc"
+
+
+def _compile(cc: list[str], flags: list[str], where: Path, name: str):
+    """(the loaded library, the command, '') or (None, the command, why)."""
+    lib_path = where / f"{name}.so"
+    cmd = [*cc, *flags, "-shared", "-fPIC", "-o", str(lib_path), str(C_SOURCE), "-lm"]
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return None, cmd, str(exc)
+    if done.returncode:
+        return None, cmd, (done.stderr.strip().splitlines() or ["(no message)"])[0]
+    lib = ctypes.CDLL(str(lib_path))
+    dp = ctypes.POINTER(ctypes.c_double)
+    lib.density_ref.argtypes = [ctypes.c_int64, dp, dp, dp, ctypes.c_double, ctypes.c_int, dp, dp]
+    lib.density_ref.restype = ctypes.c_int
+    return lib, cmd, ""
+
+
+class CReference:
+    """sphlab/data/density_ref.c, compiled into a temporary directory and called with ctypes,
+    beside a scalar build of the same source for the self-check (:meth:`check_vectorised`)."""
+
+    def __init__(self, lib, tmp, command: list[str], scalar=None):
         self._lib, self._tmp, self.command = lib, tmp, command  # tmp lives as long as lib
+        self._scalar = scalar
+        self.vector_gain: float | None = None
+
+    @property
+    def tuned(self) -> bool:
+        return self.vector_gain is not None and self.vector_gain >= VECTOR_GAIN
 
     @classmethod
     def build(cls) -> tuple["CReference | None", str]:
-        """(the reference, '') or (None, why it is missing)."""
+        """(the reference, '') or (None, why it is missing). $CFLAGS follow sphlab's flags, so
+        that a user's flag wins where the two disagree."""
         if not C_SOURCE.exists():
             return None, f"{C_SOURCE} not found (sphlab installed without its source tree)"
-        cc = os.environ.get("CC") or next(filter(None, map(shutil.which, ("cc", "gcc", "clang"))),
-                                          None)
-        if not cc:
-            return None, "no C compiler (cc, gcc or clang) on PATH"
+        cc, why = _c_command()
+        if cc is None:
+            return None, why
+        try:
+            user = shlex.split(os.environ.get("CFLAGS", ""))
+        except ValueError as exc:
+            return None, f"CFLAGS={os.environ['CFLAGS']!r}: {exc}"
         tmp = tempfile.TemporaryDirectory(prefix="sphlab-bench-")
-        lib_path = Path(tmp.name) / "density_ref.so"
-        cmd = [cc, *C_FLAGS, "-shared", "-fPIC", "-o", str(lib_path), str(C_SOURCE), "-lm"]
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode:
-            why = (done.stderr.strip().splitlines() or ["(no message)"])[0]
+        lib, cmd, why = _compile(cc, C_FLAGS + user, Path(tmp.name), "density_ref")
+        if lib is None:
             return None, f"the C reference did not compile: {' '.join(cmd)}: {why}"
-        lib = ctypes.CDLL(str(lib_path))
-        dp = ctypes.POINTER(ctypes.c_double)
-        lib.density_ref.argtypes = [ctypes.c_int64, dp, dp, dp, ctypes.c_double, ctypes.c_int,
-                                    dp, dp]
-        lib.density_ref.restype = ctypes.c_int
-        return cls(lib, tmp, cmd), ""
+        scalar_flags = [f for f in C_FLAGS if f != "-fopenmp-simd"] + SCALAR_FLAGS[_family(cc)]
+        scalar, _, _ = _compile(cc, scalar_flags + user, Path(tmp.name), "density_scalar")
+        return cls(lib, tmp, cmd, scalar), ""
+
+    def check_vectorised(self, n: int = 100_000, reps: int = 7) -> str:
+        """Time density only against the scalar build on the same particles; '' when the
+        reference is vectorised (>= VECTOR_GAIN), else the note that says its ratios flatter."""
+        if self._scalar is None:
+            return "the C reference's scalar build failed: whether it is vectorised is unchecked"
+        x, y, m = lattice(n)
+        vec = self.run(x, y, m, 1.0, reps)
+        sca = CReference(self._scalar, None, []).run(x, y, m, 1.0, reps)
+        self.vector_gain = sca["density_s"] / vec["density_s"]
+        if self.tuned:
+            return ""
+        return (f"the C reference is not vectorised on this machine: its density pass is "
+                f"{self.vector_gain:.2f}x its scalar build (< {VECTOR_GAIN:g}x), so every ratio "
+                f"to C marked * flatters sphlab")
 
     def run(self, x, y, m, h: float, reps: int) -> dict:
         """Median seconds of search + density and of density only, the pairs, and rho."""
@@ -137,7 +210,8 @@ class CReference:
         ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))  # noqa: E731
         if self._lib.density_ref(x.size, ptr(x), ptr(y), ptr(m), h, reps, ptr(rho), ptr(out)):
             raise MemoryError("the C reference could not allocate its arrays")
-        return {"search_density_s": out[0], "density_s": out[1], "pairs": int(out[2]), "rho": rho}
+        return {"search_density_s": out[0], "density_s": out[1], "pairs": int(out[2]), "rho": rho,
+                "vectorised": self.tuned if self.vector_gain is not None else None}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -203,7 +277,7 @@ def _density_record(case, n, h, threads, seconds, pairs, reps, c, c_seconds, rel
     if c is not None:
         rec.update(c_ref_seconds=c_seconds, c_ref_pairs_per_s=c["pairs"] / c_seconds,
                    ratio_to_c=c_seconds / seconds, c_ref_max_rel_diff=rel,
-                   c_ref_pairs=c["pairs"])
+                   c_ref_pairs=c["pairs"], c_ref_vectorised=c.get("vectorised"))
     return rec
 
 
@@ -319,7 +393,8 @@ def _c_fields(rec, c, rate) -> None:
         return
     c_pp = c["density_s"] / c["rho"].size
     rec.update(c_ref_pairs_per_s=c["pairs"] / c["density_s"], c_ref_seconds_per_particle=c_pp,
-               ratio_to_c=c_pp * rate, c_density_passes=1.0 / (c_pp * rate))
+               ratio_to_c=c_pp * rate, c_density_passes=1.0 / (c_pp * rate),
+               c_ref_vectorised=c.get("vectorised"))
 
 
 def step_cases(n_target, kernel_name, extra, threads, cref, quick) -> list[dict]:
@@ -510,6 +585,11 @@ def _fmt(v, spec=".3g") -> str:
     return "-" if v is None else format(v, spec)
 
 
+def _mark(r: dict) -> str:
+    """'*' beside a figure measured against a C reference that is not vectorised here."""
+    return "*" if r.get("c_ref_vectorised") is False else ""
+
+
 def _row(r: dict) -> str:
     """A markdown row; the step cases' C rate is C density passes x particles per second."""
     pairs = r.get("pairs_per_s")
@@ -520,7 +600,8 @@ def _row(r: dict) -> str:
     label = r["case"] + (f" ({r['kernel']})" if r.get("kernel") else "")
     return (f"| {label} | {r['n_particles']} | {r['h_over_dx']} | {r['threads']} | "
             f"{_fmt(r['seconds'])} | {_fmt(rate, '.3e')} {unit} | {_fmt(c, '.3e')} | "
-            f"{_fmt(r.get('ratio_to_c'), '.3f')} | {_fmt(r.get('c_density_passes'), '.1f')} | "
+            f"{_fmt(r.get('ratio_to_c'), '.3f')}{_mark(r)} | "
+            f"{_fmt(r.get('c_density_passes'), '.1f')}{_mark(r)} | "
             f"{_fmt(r.get('load_avg'))} |")
 
 
@@ -540,14 +621,14 @@ def _verdict(ok: bool) -> str:
 def targets(cases) -> list[str]:
     """Issue 6's targets, each with the measured figure and 'met' or 'missed'."""
     lines = [f"search + density >= 0.8 x C at N={r['n_particles']}, h/dx={r['h_over_dx']}: "
-             f"{r['ratio_to_c']:.2f} ({_verdict(r['ratio_to_c'] >= 0.8)})"
+             f"{r['ratio_to_c']:.2f}{_mark(r)} ({_verdict(r['ratio_to_c'] >= 0.8)})"
              for r in _find(cases, SEARCH) if r["n_particles"] >= 50_000 and "ratio_to_c" in r]
     corr = {r["n_target"]: r for r in _find(cases, CORRECTOR, kernel="m4")}
     ref = corr.get(100_000)
     if ref and "c_density_passes" in ref:
         cp = ref["c_density_passes"]
         lines.append(f"corrector iteration <= 2.5 C density passes per particle at "
-                     f"N={ref['n_particles']}: {cp:.2f} ({_verdict(cp <= 2.5)})")
+                     f"N={ref['n_particles']}: {cp:.2f}{_mark(ref)} ({_verdict(cp <= 2.5)})")
     for size in (None, 2000):
         if ref and size in corr:
             f = corr[size]["seconds_per_particle"] / ref["seconds_per_particle"]
@@ -597,7 +678,11 @@ def _bench(args) -> int:
     cref, why = CReference.build()
     if why:
         notes.append(f"C reference skipped: {why}")
+    elif (untuned := cref.check_vectorised(10_000 if quick else 100_000)):
+        notes.append(untuned)
     command = " ".join(cref.command) if cref else "none"
+    if cref is not None and cref.vector_gain is not None:
+        command += f" (vectorised: {cref.vector_gain:.2f}x its scalar build)"
     print(f"sphlab bench{' --quick' if quick else ''}: {_cores()} cores, numba "
           f"{numba.__version__}, load {_load()}; C reference: {command}",
           file=sys.stderr)

@@ -92,3 +92,53 @@ def test_unwritable_json_path_is_a_user_error_before_measuring(tmp_path, capsys)
     assert main(["bench", "--quick", "--json", str(missing)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: --json") and "Traceback" not in err
+
+
+def test_the_scalar_build_computes_what_the_reference_computes(cref):
+    """The self-check's baseline is the same sums, only not vectorised."""
+    x, y, m = scattered(500, 4)
+    scalar = bench.CReference(cref._scalar, None, []).run(x, y, m, 1.3, reps=1)
+    assert np.max(np.abs(scalar["rho"] - cref.run(x, y, m, 1.3, reps=1)["rho"])) < 1e-13
+
+
+def test_an_untuned_reference_is_said_and_its_ratios_marked(cref, monkeypatch):
+    note = cref.check_vectorised(n=2000, reps=1)
+    assert cref.vector_gain > 0 and (note == "") == cref.tuned
+    monkeypatch.setattr(cref, "vector_gain", 1.2)
+    assert not cref.tuned
+    x, y, m = bench.lattice(400)
+    rec = bench._density_record(bench.DENSITY, 400, 1.0, 1, 1e-3, 4000, 1, cref.run(x, y, m, 1.0, 1),
+                                1e-3, 0.0)
+    assert rec["c_ref_vectorised"] is False and "1.000*" in bench._row(rec)
+    monkeypatch.setattr(cref, "vector_gain", 3.0)
+    rec = bench._density_record(bench.DENSITY, 400, 1.0, 1, 1e-3, 4000, 1, cref.run(x, y, m, 1.0, 1),
+                                1e-3, 0.0)
+    assert "*" not in bench._row(rec)
+
+
+@pytest.mark.parametrize("cc, cflags, expect", [
+    ("{cc} -fno-trapping-math", "", ["-fno-trapping-math"]),  # CC may carry flags
+    ("{cc}", "-O1 -DEXTRA=1", ["-O1", "-DEXTRA=1"]),          # CFLAGS follow sphlab's
+])
+def test_cc_and_cflags_as_a_c_user_writes_them(cref, monkeypatch, cc, cflags, expect):
+    compiler = cref.command[0]
+    monkeypatch.setenv("CC", cc.format(cc=compiler))
+    monkeypatch.setenv("CFLAGS", cflags)
+    ref, why = bench.CReference.build()
+    assert ref is not None, why
+    cmd = ref.command
+    assert cmd[0] == compiler
+    last_ours = max(cmd.index(f) for f in bench.C_FLAGS)
+    assert all(f in cmd for f in expect)
+    if cflags:
+        assert all(cmd.index(f) > last_ours for f in expect)
+    x, y, m = bench.lattice(400)
+    assert ref.run(x, y, m, 1.0, 1)["pairs"] > 0
+
+
+@pytest.mark.parametrize("cc, message", [("no-such-cc -O2", "no-such-cc not found"),
+                                          ("'unclosed", "No closing quotation")])
+def test_a_cc_that_is_not_there_is_one_reason(monkeypatch, cc, message):
+    monkeypatch.setenv("CC", cc)
+    ref, why = bench.CReference.build()
+    assert ref is None and message in why and "\n" not in why

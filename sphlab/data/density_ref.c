@@ -13,7 +13,9 @@
    of taking a branch.
 
    Built by sphlab.bench at run time as a shared library:
-     cc -O3 -march=native -fno-math-errno -fopenmp-simd -shared -fPIC density_ref.c
+     cc -O3 -march=native -fno-math-errno -fno-trapping-math -ffp-contract=off -fopenmp-simd \
+        -shared -fPIC density_ref.c
+   (numba's FP semantics: gcc vectorises the kernel only without trapping math)
    and called through ctypes on the very particle arrays sphlab is timed on (one thread).
 */
 #include <math.h>
