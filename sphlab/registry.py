@@ -9,6 +9,7 @@ else's; nothing in the engine names an individual plugin.
 from __future__ import annotations
 
 import difflib
+import inspect
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any, ClassVar
@@ -24,13 +25,24 @@ class Params(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
+# The plugin contract's version: bumped whenever a hook a plugin implements or calls changes, with
+# a line in CONTRACT_CHANGES saying what a plugin written for the version before must change.
+PLUGIN_API = 1
+CONTRACT_CHANGES = {
+    1: "the contract of sphlab 0.8, docs/plugins.md: among others Scene.set_walls(st, t0, t1) "
+       "and Scene.measure(run), which took (st, t) and (samples, nu) in sphlab 0.2",
+}
+
+
 class Plugin:
-    """Base of all plugins. Subclasses set ``name``, ``description`` and ``Params``."""
+    """Base of all plugins. Subclasses set ``name``, ``description`` and ``Params``, and may
+    declare ``plugin_api``, the contract version they were written for (default: this one)."""
 
     family: ClassVar[str] = ""
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     Params: ClassVar[type[Params]] = Params
+    plugin_api: ClassVar[int] = PLUGIN_API
 
     def __init__(self, params: Params | None = None):
         self.params = params if params is not None else self.Params()
@@ -138,8 +150,48 @@ def load_group(group: str, family: str) -> Registry:
             raise PluginError(f"{origin} is a {cls.family} plugin in the {family} group {group}")
         if cls.name != ep.name:
             raise PluginError(f"{origin}: the entry point is named {ep.name!r} but the plugin {cls.name!r}")
+        check_contract(cls, origin)
         reg.add(cls, origin)
     return reg
+
+
+def _args(sig: inspect.Signature) -> str:
+    """A signature's parameter names, without annotations: (self, st, t0, t1)."""
+    return "(" + ", ".join(str(p.replace(annotation=p.empty, default=p.empty))
+                           for p in sig.parameters.values()) + ")"
+
+
+def _stale_hook(cls: type[Plugin]) -> str | None:
+    """The first method the class overrides that cannot take its base's arguments."""
+    for name, fn in vars(cls).items():
+        if name.startswith("_") or not inspect.isfunction(fn):
+            continue
+        base = next((b for b in cls.__mro__[1:] if name in vars(b)), None)
+        if base is None or not inspect.isfunction(vars(base)[name]):
+            continue
+        want = inspect.signature(vars(base)[name])
+        args = [p for p in want.parameters.values()
+                if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD) and p.default is p.empty]
+        try:
+            inspect.signature(fn).bind(*[None] * len(args))
+        except TypeError:
+            return f"{name}{_args(inspect.signature(fn))} cannot take {base.__name__}.{name}{_args(want)}"
+    return None
+
+
+def check_contract(cls: type[Plugin], origin: str) -> None:
+    """Refuse, in one line, a plugin written for another contract: a declared ``plugin_api``
+    other than this sphlab's, or a hook whose arguments are not the base class's."""
+    declared = getattr(cls, "plugin_api", PLUGIN_API)
+    if declared != PLUGIN_API:
+        now = CONTRACT_CHANGES.get(PLUGIN_API, "")
+        side = "newer than" if isinstance(declared, int) and declared > PLUGIN_API else "older than"
+        raise PluginError(f"{origin} was written for sphlab plugin API {declared}, {side} this "
+                          f"sphlab's {PLUGIN_API} ({now})")
+    stale = _stale_hook(cls)
+    if stale:
+        raise PluginError(f"{origin} does not fit sphlab plugin API {PLUGIN_API}: {stale} "
+                          f"({CONTRACT_CHANGES[PLUGIN_API]})")
 
 
 def registries(reload: bool = False) -> dict[str, Registry]:

@@ -1,0 +1,114 @@
+"""A plugin written for another contract is refused at load, in one line naming it, its
+version and what changed: a declared plugin_api other than sphlab's, or a hook whose arguments
+are not its base class's (a scene written for sphlab 0.2 with set_walls(st, t) and
+measure(samples, nu) used to fail every run with a TypeError deep in its traceback file)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+
+from sphlab import registry
+from sphlab.errors import PluginError
+from sphlab.scenes.rayleigh import Rayleigh
+
+SPHLAB = Path(sys.executable).with_name("sphlab")
+
+
+class _Dist:
+    name, version = "oldscene", "0.2.0"
+
+
+class _EP:
+    def __init__(self, name, cls):
+        self.name, self.value, self.dist, self._cls = name, f"oldscene:{cls.__name__}", _Dist, cls
+
+    def load(self):
+        return self._cls
+
+
+
+def _group(monkeypatch, cls):
+    monkeypatch.setattr(registry, "_entry_points", lambda group: [_EP(cls.name, cls)])
+    return registry.load_group("sphlab.scenes", "scene")
+
+
+class StaleWalls(Rayleigh):
+    name = "stale_walls"
+
+    def set_walls(self, st, t):  # sphlab 0.2's signature
+        pass
+
+
+class StaleMeasure(Rayleigh):
+    name = "stale_measure"
+
+    def measure(self, samples, nu):
+        return {}
+
+
+class Declared(Rayleigh):
+    name = "declared"
+    plugin_api = registry.PLUGIN_API + 1
+
+
+class Fine(Rayleigh):
+    """An override that takes more than it must (an optional extra) fits the contract."""
+    name = "fine"
+
+    def set_walls(self, st, t0, t1, extra=None):
+        pass
+
+
+@pytest.mark.parametrize("cls, words", [
+    (StaleWalls, ["set_walls(self, st, t) cannot take Scene.set_walls(self, st, t0, t1)"]),
+    (StaleMeasure, ["measure(self, samples, nu) cannot take Rayleigh.measure(self, run)"]),
+    (Declared, [f"plugin API {registry.PLUGIN_API + 1}", "newer than"]),
+])
+def test_a_plugin_of_another_contract_is_refused_in_one_line(monkeypatch, cls, words):
+    with pytest.raises(PluginError) as exc:
+        _group(monkeypatch, cls)
+    msg = str(exc.value)
+    assert "\n" not in msg and "oldscene 0.2.0" in msg and cls.name in msg, msg
+    assert all(w in msg for w in words), msg
+    assert f"plugin API {registry.PLUGIN_API}" in msg or "newer" in msg
+
+
+def test_a_plugin_that_fits_loads(monkeypatch):
+    assert _group(monkeypatch, Fine).names() == ["fine"]
+
+
+def test_every_installed_plugin_fits_the_contract():
+    regs = registry.registries(reload=True)
+    for reg in regs.values():
+        for entry in reg.entries.values():
+            registry.check_contract(entry.cls, entry.origin)
+
+
+def test_the_command_refuses_a_stale_distribution_in_one_line(tmp_path):
+    """As pip would install it: a dist-info with an entry point, through PYTHONPATH."""
+    site = tmp_path / "site"
+    (site / "oldscene").mkdir(parents=True)
+    (site / "oldscene" / "__init__.py").write_text(textwrap.dedent("""
+        from sphlab.scenes.rayleigh import Rayleigh
+
+        class Old(Rayleigh):
+            name = "old"
+
+            def set_walls(self, st, t):
+                pass
+    """))
+    info = site / "oldscene-0.2.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: oldscene\nVersion: 0.2.0\n")
+    (info / "entry_points.txt").write_text("[sphlab.scenes]\nold = oldscene:Old\n")
+    proc = subprocess.run([str(SPHLAB), "plugins"], capture_output=True, text=True, timeout=120,
+                          env=dict(os.environ, PYTHONPATH=str(site)))
+    assert proc.returncode == 3, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "oldscene 0.2.0" in lines[0] and "set_walls" in lines[0], lines
