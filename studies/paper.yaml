@@ -46,67 +46,35 @@ cases:
     grid:
       kernel.f: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
       orientation.name: [fixed, velocity, mean_flow, scene, shear]
-  - name: rayleigh_f_h13
-    base: configs/rayleigh_elliptic.yaml
-    set:
-      kernel.h: 1.3
-    grid:
-      kernel.f: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
-      orientation.name: [fixed, mean_flow]
-
-  # The best Rayleigh combinations above, over five seeds of the initial jitter.
-  - name: rayleigh_best
-    base: configs/rayleigh_elliptic.yaml
-    set:
-      kernel.h: 1.3
-    grid:
-      orientation.name: [fixed, mean_flow]
-    seeds: [0, 1, 2]
-
-
-  # The five schemes on the two viscous flows, each at its own documented time step (the
-  # common-dt comparison is studies/common_dt.yaml, the curves over dt and dx
-  # studies/convergence.yaml). The Rayleigh flow with the circular kernel and with the best
-  # elliptic kernel; the CFL bound takes the kernel's short axis (0.82 at f = 0.6, h = 1.3:
-  # dt = 0.015 for the explicit schemes). Projection ISPH at its own stable dt = 0.1.
+  # The five schemes on the two viscous flows with the circular kernel, each at its own
+  # documented time step (the common-dt comparison is studies/common_dt.yaml, the curves over
+  # dt and dx studies/convergence.yaml; the elliptic kernel with the other schemes is
+  # studies/schemes.yaml). Projection ISPH at its own stable dt = 0.1.
   - name: rayleigh_wcsph
     base: configs/rayleigh_wcsph.yaml
-    set:
-      viscosity.name: transformed   # Morris for the circular kernel
-    zip:
-      kernel: [{name: m4}, {name: elliptic, f: 0.6, h: 1.3}]
-      scheme.dt: [0.02, 0.015]
   - name: rayleigh_projection_isph
     base: configs/rayleigh_projection_isph.yaml
-    set:
-      viscosity.name: transformed
-    zip:
-      kernel: [{name: m4}, {name: elliptic, f: 0.6, h: 1.3}]
   - name: rayleigh_edac
     base: configs/rayleigh_edac.yaml
-    set:
-      viscosity.name: transformed
-    zip:
-      kernel: [{name: m4}, {name: elliptic, f: 0.6, h: 1.3}]
-      scheme.dt: [0.02, 0.015]
   - name: rayleigh_tvf
     base: configs/rayleigh_tvf.yaml
-    set:
-      viscosity.name: transformed
-    zip:
-      kernel: [{name: m4}, {name: elliptic, f: 0.6, h: 1.3}]
-      scheme.dt: [0.02, 0.015]
-  # The wall-free Taylor-Green vortex (Re 100, 50 per side, glass start), every scheme.
+  # The wall-free Taylor-Green vortex at Re = U L / nu = 100, L = 30 (the convergence study's
+  # box; the shipped configs' L = 50 is studies/common_dt.yaml) for five turnovers, glass start.
   - name: taylor_green
     base: configs/taylor_green.yaml
+    set: &tg30 {scene.length: 30, viscosity.nu: 0.3, run.t_end: 150}
   - name: taylor_green_wcsph
     base: configs/taylor_green_wcsph.yaml
+    set: *tg30
   - name: taylor_green_projection_isph
     base: configs/taylor_green_projection_isph.yaml
+    set: *tg30
   - name: taylor_green_edac
     base: configs/taylor_green_edac.yaml
+    set: *tg30
   - name: taylor_green_tvf
     base: configs/taylor_green_tvf.yaml
+    set: *tg30
 
 # nu_delta_ratio is the paper's own estimator (delta(0.01 U)); the others: docs/metrics.md.
 # nu_scheme_excess: nu_eff - M nu, from the viscous operator's own zero M (operator_moment).
@@ -114,7 +82,7 @@ metrics: [nu_delta_ratio, nu_eff_ratio, wall_offset, nu_eff_ratio_fixed_offset, 
           operator_moment, nu_scheme_excess, nu_num, velocity_retention,
           angular_momentum_rel_drift, psi6_final, corrector_mach]
 figures:
-  nu_eff_vs_f: {x: kernel.f, cases: [rayleigh, rayleigh_f, rayleigh_f_h13, rayleigh_best]}
+  nu_eff_vs_f: {x: kernel.f, cases: [rayleigh, rayleigh_f]}
   speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
   stability_map: {x: kernel.f, y: orientation.name}
   profiles: {max_series: 9}

@@ -1,7 +1,8 @@
 # The long flows for every scheme and for the elliptic kernel: the paper's channels and
-# annulus at their durations (t = 1000-2400) with WCSPH, projection ISPH, EDAC and TVF, and
+# annulus at their durations (t = 1000-2400) with WCSPH, projection ISPH, EDAC and TVF;
 # density homogenisation with the elliptic kernel in the parabolic channel and the annulus
-# (the paper's Fig. 10 and 15). studies/paper.yaml has the paper's four cases with the circular
+# (the paper's Fig. 10 and 15) and at h = 1.3 on the Rayleigh flow; the other schemes with the
+# best elliptic kernel on the Rayleigh flow. studies/paper.yaml has the paper's four cases with the circular
 # kernel and every scheme on the Rayleigh flow and Taylor-Green.
 #
 #   sphlab study studies/schemes.yaml --out results/schemes
@@ -18,6 +19,35 @@ set:
   run.figures: true
 
 cases:
+  # The Rayleigh flow's f sweep at h = 1.3 spacings for the fixed and mean-flow axes (where the
+  # minor axis still reaches the next particle layer at f = 0.6), the best combinations over
+  # three seeds, and the other schemes with the best elliptic kernel (f = 0.6, h = 1.3; the
+  # CFL bound takes the kernel's short axis 0.82: dt = 0.015 for the explicit schemes).
+  - name: rayleigh_f_h13
+    base: configs/rayleigh_elliptic.yaml
+    set:
+      kernel.h: 1.3
+    grid:
+      kernel.f: [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+      orientation.name: [fixed, mean_flow]
+
+  - name: rayleigh_best
+    base: configs/rayleigh_elliptic.yaml
+    set:
+      kernel.h: 1.3
+    grid:
+      orientation.name: [fixed, mean_flow]
+    seeds: [0, 1, 2]
+
+  - name: rayleigh_elliptic_schemes
+    base: configs/rayleigh_wcsph.yaml
+    set:
+      kernel: {name: elliptic, f: 0.6, h: 1.3}
+      viscosity.name: transformed
+    zip:
+      scheme: [{name: wcsph, dt: 0.015}, {name: projection_isph, dt: 0.1},
+               {name: edac, dt: 0.015}, {name: tvf, dt: 0.015}]
+
   # Fig. 10: the parabolic flow with the elliptic kernel of f = 0.5, axes along the flow, at the
   # paper's h = spacing and at h = 1.3 spacings.
   - name: parabolic_elliptic
@@ -98,8 +128,9 @@ cases:
     set:
       scheme: {name: tvf, dt: 0.02}
 
-metrics: [nu_num, nu_num_rms, velocity_retention, near_wall_retention, profile_rms_deviation,
+metrics: [nu_eff_ratio, nu_flux_ratio, nu_scheme_excess, nu_num, nu_num_rms, velocity_retention, near_wall_retention, profile_rms_deviation,
           angular_momentum_rel_drift, density_error_final, noise_final, psi6_final]
 figures:
+  nu_eff_vs_f: {x: kernel.f, cases: [rayleigh_f_h13, rayleigh_best]}
   stability_map: {x: kernel.f, y: orientation.name}
   profiles: {max_series: 9}

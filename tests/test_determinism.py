@@ -116,10 +116,19 @@ def test_two_threads_give_the_same_bits(config, tmp_path):
     assert_identical(one, two)
 
 
-def test_a_cold_and_a_warm_compile_cache_give_the_same_bits(config, tmp_path):
+@pytest.fixture
+def elliptic_config(tmp_path) -> Path:
+    path = tmp_path / "elliptic-mean_flow.yaml"
+    path.write_text(yaml.safe_dump({**BASE, **CASES["elliptic-mean_flow"]}, sort_keys=False))
+    return path
+
+
+def test_a_cold_and_a_warm_compile_cache_give_the_same_bits(elliptic_config, tmp_path):
     """The first run after a change compiles the loops; later runs load them from the disk
     cache. Both must compute the same bits (numba 0.68 fused multiply-adds differently in a
-    freshly compiled parallel loop than in the cached one, until "contract" left FAST)."""
+    freshly compiled parallel loop than in the cached one, until "contract" left FAST). The M4
+    engine's cold and warm runs are compared in tests/test_timing.py, which needs them too."""
+    config = elliptic_config
     caches = {"NUMBA_CACHE_DIR": str(tmp_path / "numba"), "SPHLAB_CACHE_DIR": str(tmp_path / "sphlab")}
     env = {**os.environ, **caches}
     runs = []

@@ -69,6 +69,17 @@ def _run_study(study: Path, out: Path, site: Path) -> tuple[int, int]:
     return int(m.group(1)), int(m.group(2))
 
 
+def _dry_run(study: Path, out: Path, site: Path) -> tuple[int, int]:
+    """(runs done, runs that would run) by `sphlab study --dry-run`: the decision a real run
+    acts on, without compiling the edited plugin again."""
+    env = dict(os.environ, PYTHONPATH=str(site))
+    proc = subprocess.run([str(SPHLAB), "study", str(study), "--out", str(out), "--dry-run"],
+                          capture_output=True, text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    m = re.search(r": (\d+) done, (\d+) would run", proc.stdout + proc.stderr)
+    return int(m.group(1)), int(m.group(2))
+
+
 def test_editing_a_plugins_source_reruns_only_the_runs_that_use_it(tmp_path, copied_plugin):
     ours, other = _study(tmp_path, "wendcopy_c2"), _study(tmp_path, "m4")
     a, b = tmp_path / "a", tmp_path / "b"
@@ -79,14 +90,15 @@ def test_editing_a_plugins_source_reruns_only_the_runs_that_use_it(tmp_path, cop
 
     kernel = copied_plugin / "wendcopy" / "kernel.py"
     kernel.write_text(kernel.read_text() + "\n# an edit: the code is not the code that ran\n")
-    assert _run_study(ours, a, copied_plugin) == (0, 1)
-    assert _run_study(other, b, copied_plugin) == (1, 0)  # m4 is sphlab's: its run stays
-    second = sorted(p.name for p in (a / "runs").iterdir())
-    assert len(second) == 2 and set(first) < set(second)
+    assert _dry_run(ours, a, copied_plugin) == (0, 1)
+    assert _dry_run(other, b, copied_plugin) == (1, 0)  # m4 is sphlab's: its run stays
+    assert sorted(p.name for p in (a / "runs").iterdir()) == first
 
+    kernel.write_text(kernel.read_text().replace("\n# an edit: the code is not the code that ran\n", ""))
+    assert _dry_run(ours, a, copied_plugin) == (1, 0)  # the edit undone: the old run again
     meta = copied_plugin / "wendcopy-0.1.0.dist-info" / "METADATA"
     meta.write_text(meta.read_text().replace("Version: 0.1.0", "Version: 0.1.1"))
-    assert _run_study(ours, a, copied_plugin) == (0, 1)  # a new version: a new run
+    assert _dry_run(ours, a, copied_plugin) == (0, 1)  # a new version: a new run
 
 
 def test_the_run_id_names_sphlab_and_each_plugin_distribution():

@@ -313,3 +313,20 @@ def test_no_series_is_left_without_a_name():
     cols = distinct_columns(rows, ["case", "scheme.iterations"])
     names = [label(r, cols) for _, r in rows.iterrows()]
     assert all(names) and len(set(names)) == 3, names
+
+
+def test_the_first_run_of_each_code_combination_goes_first():
+    """Two workers starting two runs of the same new plugins compile the same loops twice; the
+    first of each combination goes ahead, each group in study order, numbers never split."""
+    from sphlab.study.executors import Job
+    from sphlab.study.runner import compile_first
+
+    def job(i, kernel, f, dt):
+        return Job(f"r{i}", {"kernel": {"name": kernel, "f": f}, "scheme": {"name": "dh", "dt": dt}},
+                   Path(f"r{i}"))
+
+    jobs = [job(0, "m4", 0.0, 0.1), job(1, "m4", 0.0, 0.2), job(2, "elliptic", 0.3, 0.1),
+            job(3, "elliptic", 0.6, 0.1), job(4, "m4", 0.0, 0.3), job(5, "wendland", 0.0, 0.1)]
+    order = [j.id for j in compile_first(jobs)]
+    assert order == ["r0", "r2", "r5", "r1", "r3", "r4"]
+    assert sorted(order) == sorted(j.id for j in jobs)

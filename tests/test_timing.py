@@ -1,6 +1,8 @@
 """The cost axis without compilation: a run's loop time is the same whether its compiled code
 came from a cold or a warm cache, a function first compiled late in the loop is compile time,
-and every part of the wall time is accounted for."""
+and every part of the wall time is accounted for. The cold and the warm run also compute the
+same bits (the M4 case of tests/test_determinism.py's cold/warm comparison: one cold compile of
+the whole engine serves both checks)."""
 
 from __future__ import annotations
 
@@ -30,6 +32,15 @@ CONFIG = {
 }
 
 
+def _bits(out: Path) -> dict:
+    """What a run wrote that must not depend on where its compiled code came from."""
+    from sphlab.run import MACHINE_KEYS
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    return {"metrics": {k: v for k, v in metrics.items() if k not in {*MACHINE_KEYS, "command"}},
+            **{f: (out / f).read_bytes() for f in ("profiles.csv", "timeseries.csv")}}
+
+
 def _run(config: Path, out: Path, env: dict) -> dict:
     proc = subprocess.run([sys.executable, "-m", "sphlab.cli", "run", str(config), "--out",
                            str(out), "--no-progress"], capture_output=True, text=True, env=env,
@@ -54,6 +65,7 @@ def test_loop_time_does_not_depend_on_the_compile_cache(tmp_path):
         assert abs(parts - m["wall_time_s"]) < 1e-6 * m["wall_time_s"]
         assert m["particle_steps_per_s"] * m["loop_time_s"] == \
             pytest.approx(m["n_particles"] * m["n_steps"], rel=1e-9)
+    assert _bits(tmp_path / "cold") == _bits(tmp_path / "warm")  # the same arithmetic
     assert cold["compilations"] > 10 and warm["compilations"] == 0  # the cache holds everything
     assert cold["compile_time_s"] > warm["compile_time_s"] + 2.0
     # The loop of 800 steps takes 0.3-0.5 s, and a shared machine moves that by a third (CI on

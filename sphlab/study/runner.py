@@ -103,6 +103,30 @@ class _Progress:
             self.bar.close(", ".join(f"{v} {k}" for k, v in self.counts.items()))
 
 
+def _code_key(config: dict, prefix: str = "") -> tuple:
+    """The config's words (plugin names and their options: what selects compiled code), not
+    its numbers (which a compiled loop takes at run time)."""
+    out = []
+    for k, v in sorted(config.items()):
+        if isinstance(v, dict):
+            out += _code_key(v, f"{prefix}{k}.")
+        elif isinstance(v, (str, bool)):
+            out.append((f"{prefix}{k}", v))
+    return tuple(out)
+
+
+def compile_first(jobs: list[Job]) -> list[Job]:
+    """The jobs with the first of each code combination ahead of the rest (each group in
+    study order): the workers then compile different code side by side, instead of two
+    workers compiling the same loops at once, and the rest start from a warm cache."""
+    seen, first, rest = set(), [], []
+    for job in jobs:
+        key = _code_key(job.config)
+        (rest if key in seen else first).append(job)
+        seen.add(key)
+    return first + rest
+
+
 def run_study(study_path, out=None, executor=None, workers=None, scheduler=None, cli_set=(),
               progress=True, command="", target=None, force=False, max_runs=None,
               cluster=None) -> Outcome:
@@ -139,8 +163,8 @@ def run_study(study_path, out=None, executor=None, workers=None, scheduler=None,
         manifest = manifest_of(study, study_path, runs, cli_set, command)
         store.write_manifest(manifest)
         unique = {r.id: r for r in runs}
-        jobs = [Job(rid, r.config, store.run_dir(rid)) for rid, r in unique.items()
-                if not store.is_complete(rid) or store.to_retry(rid)]
+        jobs = compile_first([Job(rid, r.config, store.run_dir(rid)) for rid, r in unique.items()
+                              if not store.is_complete(rid) or store.to_retry(rid)])
         for job in jobs:  # a run whose worker died: its failure is not its result
             if store.to_retry(job.id):
                 store.discard(job.id)
