@@ -196,7 +196,7 @@ class CReference:
         x, y, m = lattice(n)
         vec = self.run(x, y, m, 1.0, reps)
         sca = CReference(self._scalar, None, []).run(x, y, m, 1.0, reps)
-        self.vector_gain = sca["density_s"] / vec["density_s"]
+        self.vector_gain = float(sca["density_s"] / vec["density_s"])
         if self.tuned:
             return ""
         return (f"the C reference is not vectorised on this machine: its density pass is "

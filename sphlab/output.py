@@ -98,6 +98,8 @@ def provenance() -> dict:
     argv = list(sys.argv)
     if argv and Path(argv[0]).name == "sphlab":
         argv[0] = "sphlab"
+    elif not argv or argv[0] in ("-c", "-m", ""):  # python -c / -m: name the interpreter
+        argv = [Path(sys.executable).name, *(argv or [])]
     return {"sphlab_version": __version__, "command": shlex.join(argv),
             "python_version": platform.python_version(), "numba_version": numba.__version__,
             "platform": platform.platform()}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import platform
 import re
+import sys
 from pathlib import Path
 
 import numba
@@ -65,7 +66,9 @@ def test_a_run_records_what_made_it(rayleigh_run):
     assert m["python_version"] == platform.python_version()
     assert m["numba_version"] == numba.__version__
     assert m["platform"] == platform.platform()
-    assert "pytest" in m["command"] or "sphlab" in m["command"]
+    # pytest, or an xdist worker's interpreter started with -c
+    assert "pytest" in m["command"] or "sphlab" in m["command"] or \
+        m["command"].startswith(f"{Path(sys.executable).name} -c"), m["command"]
     text = (rayleigh_run / "config.yaml").read_text()
     assert f"# sphlab_version: {sphlab.__version__}\n" in text
     assert f"# numba_version: {numba.__version__}\n" in text

@@ -57,6 +57,7 @@ def test_compare_two_study_directories(two_studies, capsys):
     assert changed.loc["nu_eff", "a"] == pytest.approx(mine[0])
     assert changed.loc["nu_eff", "change"] == pytest.approx(mine[1] - mine[0])
     assert res["only_b"] == {"new": 1} and res["only_a"] == {}
+    assert [c for c, _, _ in res["setup"]["changed"]] == ["nu"] and "same" not in res["setup"]
     # the command: the study directories or their results.csv files alike
     out_csv = a.parent / "moved.csv"
     assert main(["report", "--compare", str(a / "results.csv"), str(b), "--csv", str(out_csv),
@@ -64,6 +65,7 @@ def test_compare_two_study_directories(two_studies, capsys):
     page = capsys.readouterr().out
     assert "## same\n\nNo metric moved (2 compared)." in page
     assert "| nu_eff |" in page and "Runs only in" in page and "new (1)" in page
+    assert "Set up differently (not like for like): nu 0.15 -> 0.3." in page
     assert set(pd.read_csv(out_csv)["case"]) == {"changed"}
 
 

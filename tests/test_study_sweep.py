@@ -174,7 +174,7 @@ def test_shipped_studies_validate(name):
     assert len({r.point.label() for r in runs}) == len(runs)  # no two points alike
 
 
-def test_the_elliptic_rows_of_the_paper_study_validate(tmp_path):
+def test_the_elliptic_rows_of_the_paper_and_schemes_studies_validate(tmp_path):
     from sphlab.registry import registries
 
     if "elliptic" not in registries()["kernel"].entries:
@@ -184,10 +184,17 @@ def test_the_elliptic_rows_of_the_paper_study_validate(tmp_path):
     path.write_text(text.replace("base: configs/", f"base: {Path.cwd()}/configs/"))
     st, runs = sweep.load(path)
     cases = {r.point.case for r in runs}
-    assert {"parabolic_elliptic", "rayleigh_f", "annulus_elliptic", "rayleigh_wcsph"} <= cases
+    assert {"rayleigh_f", "rayleigh_wcsph", "taylor_green_tvf"} <= cases
     f_sweep = [r for r in runs if r.point.case == "rayleigh_f"]
     assert len(f_sweep) == 10 * 5
     assert {r.config["kernel"]["f"] for r in f_sweep} == {i / 10 for i in range(10)}
+    text = Path("studies/schemes.yaml").read_text()
+    path = tmp_path / "schemes.yaml"
+    path.write_text(text.replace("base: configs/", f"base: {Path.cwd()}/configs/"))
+    _, runs = sweep.load(path)
+    cases = {r.point.case for r in runs}
+    assert {"parabolic_elliptic", "annulus_elliptic", "rayleigh_f_h13",
+            "rayleigh_elliptic_schemes"} <= cases
     assert all(r.config["viscosity"]["name"] == "transformed" for r in f_sweep)
 
 

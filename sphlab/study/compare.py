@@ -60,14 +60,17 @@ def metric_columns(a: pd.DataFrame, b: pd.DataFrame, only: list[str] | None) -> 
 def _keyed(df: pd.DataFrame, keys: list[str]) -> pd.DataFrame:
     """One row per run identity (a repeated identity keeps its first run), keyed by strings."""
     out = df.copy()
-    out["_key"] = out[keys].astype(str).agg(" | ".join, axis=1)
+    # each value as text, a missing one as "" (pandas' astype(str) keeps NaN as NaN since 3.0)
+    out["_key"] = [" | ".join("" if pd.isna(v) else str(v) for v in row)
+                   for row in out[keys].itertuples(index=False)]
     return out.drop_duplicates("_key").set_index("_key")
 
 
 def compare(a: pd.DataFrame, b: pd.DataFrame, metrics: list[str] | None = None,
             rtol: float = 1e-9) -> dict:
     """{'moved': long table (case, metric, runs, a, b, change, max_change, relative),
-    'unchanged': {case: n metrics}, 'status': runs whose status changed,
+    'unchanged': {case: n metrics}, 'setup': {case: [(column, a, b)]} where the runs were set up
+    differently (dt, t_end, particles, nu), 'status': runs whose status changed,
     'only_a' / 'only_b': runs per case found on one side only}."""
     keys = identity_columns(a, b)
     ka, kb = _keyed(a, keys), _keyed(b, keys)
@@ -96,12 +99,24 @@ def compare(a: pd.DataFrame, b: pd.DataFrame, metrics: list[str] | None = None,
                          "change": mb - ma,
                          "max_change": d[fin][np.argmax(np.abs(d[fin]))] if fin.any() else np.nan,
                          "relative": (mb - ma) / abs(ma) if ma else np.nan})
+    setup = {}
+    for case in unchanged:  # what the runs were set up with, where it differs: not like for like
+        idx = both[ka.loc[both, "case"].to_numpy() == case]
+        diff = []
+        for c in sorted(SETUP - {"case", "seed"}):
+            if c in ka.columns and c in kb.columns:
+                va = pd.to_numeric(ka.loc[idx, c], errors="coerce").mean()
+                vb = pd.to_numeric(kb.loc[idx, c], errors="coerce").mean()
+                if not (np.isclose(va, vb, rtol=1e-12) or (np.isnan(va) and np.isnan(vb))):
+                    diff.append((c, va, vb))
+        if diff:
+            setup[case] = diff
     sa, sb = ka.loc[both, "status"], kb.loc[both, "status"]
     moved_status = pd.DataFrame({"case": ka.loc[both, "case"], "a": sa, "b": sb,
                                  "reason_b": kb.loc[both].get("reason")})[sa != sb]
     return {"moved": pd.DataFrame(rows, columns=["case", "metric", "runs", "a", "b", "change",
                                                  "max_change", "relative"]),
-            "unchanged": unchanged, "status": moved_status, "keys": keys,
+            "unchanged": unchanged, "status": moved_status, "keys": keys, "setup": setup,
             "only_a": ka.loc[ka.index.difference(kb.index), "case"].value_counts().to_dict(),
             "only_b": kb.loc[kb.index.difference(ka.index), "case"].value_counts().to_dict()}
 
@@ -120,6 +135,9 @@ def markdown(res: dict, name_a: str, name_b: str) -> str:
         sub = moved[moved["case"] == case]
         out.append(f"## {case}")
         out.append("")
+        if case in res.get("setup", {}):
+            changed = ", ".join(f"{c} {_num(a)} -> {_num(b)}" for c, a, b in res["setup"][case])
+            out += [f"Set up differently (not like for like): {changed}.", ""]
         if sub.empty:
             out += [f"No metric moved ({n_same} compared).", ""]
             continue
