@@ -69,7 +69,10 @@ C_FLAGS = ["-O3", "-march=native", "-fno-math-errno", "-fno-trapping-math", "-ff
 # The same build without vectorisation, per compiler family: the self-check's baseline.
 SCALAR_FLAGS = {"gcc": ["-fno-tree-vectorize", "-fno-tree-slp-vectorize"],
                 "clang": ["-fno-vectorize", "-fno-slp-vectorize"]}
-VECTOR_GAIN = 2.0  # the vectorised kernel against its scalar build, at least: else not tuned
+# The vectorised kernel against its scalar build, at least, else the reference is not tuned:
+# an unvectorised build measures 0.95-1.0x, the vectorised one 1.8-2.0x (AVX2, four doubles,
+# no FMA contraction; docs/performance.md), so 1.5 tells them apart where 2.0 sits on the second.
+VECTOR_GAIN = 1.5
 JITTER = 0.05  # the workload's lattice jitter, in units of the spacing
 SEARCH = "neighbour search + density"
 DENSITY = "density only"
