@@ -230,8 +230,9 @@ def _lines_by_group(ax, series, x, y, **kw):
 
 
 def _chosen(df: pd.DataFrame, opts) -> pd.DataFrame:
-    """The runs of the cases a chart is drawn from (opts.cases; None: every case)."""
-    return df if opts.cases is None else df[df["case"].isin(opts.cases)]
+    """The runs of the cases a chart is drawn from (opts.cases, names or shell patterns;
+    None: every case)."""
+    return _case_filter(df, opts.cases)
 
 
 def _zipped_with(df: pd.DataFrame, x: pd.Series, groups: list[str]) -> list[str]:
@@ -298,16 +299,24 @@ def pareto_front(cost: np.ndarray, error: np.ndarray) -> np.ndarray:
     return np.array(front, dtype=int)
 
 
-def _plain_log_ticks(axis) -> None:
-    """Ticks at 1, 2, 5 per decade (every integer multiple on a range under a decade, where
-    1, 2, 5 may leave one tick), written as plain numbers: matplotlib's default labels every
-    minor tick in 10^x notation on a range of one or two decades, and they overlap."""
-    lo, hi = sorted(axis.get_view_interval())
-    narrow = lo > 0 and hi / lo < 10
-    axis.set_major_locator(mticker.LogLocator(subs=tuple(range(1, 10)) if narrow
-                                              else (1.0, 2.0, 5.0)))
+def _plain_log_ticks(axis, lo: float | None = None, hi: float | None = None) -> None:
+    """Plain-number ticks on a log axis over [lo, hi] (default: its view): 1, 2, 5 per decade,
+    or, on a range under 8x where those leave one or two ticks, evenly spaced ones (0.9, 1,
+    1.2, ...). matplotlib's default labels every minor tick in 10^x notation on a range of one
+    or two decades, and they overlap."""
+    if lo is None or hi is None:
+        lo, hi = sorted(axis.get_view_interval())
+    if not (np.isfinite(lo) and np.isfinite(hi)) or lo <= 0:
+        return
+    if hi / lo <= 8:
+        ticks = [t for t in mticker.MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+                 if lo <= t <= hi and t > 0]
+        axis.set_major_locator(mticker.FixedLocator(ticks))
+        axis.set_minor_locator(mticker.NullLocator())
+    else:
+        axis.set_major_locator(mticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_minor_formatter(mticker.NullFormatter())
     axis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
-    axis.set_minor_formatter(mticker.NullFormatter())
 
 
 def _flows(df: pd.DataFrame) -> list[tuple[str | None, pd.DataFrame]]:
@@ -569,20 +578,6 @@ def _series_colours(series: list[dict]) -> dict:
     return {lab: _style(k) for k, lab in enumerate(labels)}
 
 
-def _nice_log_ticks(ax, lo: float, hi: float) -> None:
-    """Plain-number ticks on a log axis spanning less than a decade (0.9, 1, 1.2, ...)."""
-    if not (np.isfinite(lo) and np.isfinite(hi)) or lo <= 0:
-        return
-    if hi / lo > 8:
-        _plain_log_ticks(ax.yaxis)
-        return
-    ticks = [t for t in mticker.MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
-             if lo <= t <= hi and t > 0]
-    ax.yaxis.set_major_locator(mticker.FixedLocator(ticks))
-    ax.yaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
-    ax.yaxis.set_minor_locator(mticker.NullLocator())
-
-
 def convergence(df: pd.DataFrame, swept: list, opts, out: Path, name: str | None = None) -> list:
     series = convergence_series(df, swept, opts)
     if not series:
@@ -636,7 +631,7 @@ def convergence(df: pd.DataFrame, swept: list, opts, out: Path, name: str | None
                 top.plot(s["_bad"], np.full(len(s["_bad"]), hi), "x", color=colours[s["label"]]
                          ["color"], ms=7, clip_on=False, label="x: unstable / failed run")
         top.set_ylim(lo, hi)
-        _nice_log_ticks(top, lo, hi)
+        _plain_log_ticks(top.yaxis, lo, hi)
         for s in mine:  # the expected order from each series' coarsest point
             if s["label"] in refs_from:
                 x0, e0, x1 = refs_from[s["label"]]
@@ -655,13 +650,7 @@ def convergence(df: pd.DataFrame, swept: list, opts, out: Path, name: str | None
                     ax.xaxis.set_minor_locator(mticker.NullLocator())
                 else:
                     _plain_log_ticks(ax.xaxis)
-        b_lo, b_hi = bottom.get_ylim()
-        if 0 < b_lo < b_hi < 8 * b_lo:  # under a decade on the axis: more labelled ticks
-            bottom.yaxis.set_major_locator(mticker.LogLocator(subs=(1.0, 1.5, 2.0, 3.0, 5.0, 7.0)))
-            bottom.yaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
-            bottom.yaxis.set_minor_formatter(mticker.NullFormatter())
-        else:
-            _plain_log_ticks(bottom.yaxis)
+        _plain_log_ticks(bottom.yaxis)
         top.set_title(str(panel) if panel is not None else "", fontsize=9)
         bottom.set_xlabel(xlabel, fontsize=8)
         top.tick_params(labelsize=7, labelbottom=True)
