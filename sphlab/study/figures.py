@@ -520,10 +520,14 @@ def _case_filter(df: pd.DataFrame, patterns) -> pd.DataFrame:
     return df[names.map(lambda n: any(fnmatch.fnmatchcase(n, p) for p in patterns))]
 
 
+def short_x(x: str) -> str:
+    """A resolution key's short name: dt, dx, h (else the key's last part)."""
+    return CONVERGENCE_X.get(x, (x.rsplit(".", 1)[-1], None))[0]
+
+
 def convergence_name(opts) -> str:
     """convergence_dt_nu_eff_ratio.png: the x's short name and the metric."""
-    short_x = CONVERGENCE_X.get(opts.x, (opts.x.rsplit(".", 1)[-1], None))[0]
-    return f"convergence_{short_x}_{opts.metric}.png"
+    return f"convergence_{short_x(opts.x)}_{opts.metric}.png"
 
 
 def convergence_series(df: pd.DataFrame, swept: list, opts) -> list[dict]:
@@ -583,13 +587,13 @@ def convergence(df: pd.DataFrame, swept: list, opts, out: Path, name: str | None
     if not series:
         return []
     name = name or convergence_name(opts)
-    short_x, xlabel = CONVERGENCE_X.get(opts.x, (opts.x, readable(opts.x)))
+    sx, xlabel = short_x(opts.x), CONVERGENCE_X.get(opts.x, (None, readable(opts.x)))[1]
     panels = list(dict.fromkeys(s["panel"] for s in series))
     colours = _series_colours(series)
     ncols = len(panels)
     fig, axes = _figure(ncols, 2, width=max(4.6 * ncols, 7.0), height=8.0, sharex="col")
     ylab = readable(opts.metric)
-    slope_label = (f"dashed: the expected order, error ~ {short_x}^{opts.order:g}, from each "
+    slope_label = (f"dashed: the expected order, error ~ {sx}^{opts.order:g}, from each "
                    f"scheme's coarsest point")
     for j, panel in enumerate(panels):
         top, bottom = axes[0][j], axes[1][j]

@@ -127,10 +127,6 @@ CONVERGENCE_TOL = 0.01
 CONVERGENCE_NOISE = 0.03
 
 
-def _short_x(x: str) -> str:
-    return figs.CONVERGENCE_X.get(x, (x.rsplit(".", 1)[-1], None))[0]
-
-
 def _target(value: float, zero: float | None, tol: float, word: str) -> str:
     """'to nu', 'to its operator's zero (0.97)', or 'to 1.2, not nu nor ...' (word: to, at)."""
     has_zero = zero is not None and np.isfinite(zero)
@@ -235,7 +231,7 @@ def _convergence_section(df, swept, study: Study) -> list[str]:
         series = figs.convergence_series(df, swept, opts)
         if not series:
             continue
-        sx = _short_x(opts.x)
+        sx = figs.short_x(opts.x)
         others = [k for k in figs.RESOLUTION if k != opts.x and k in df.columns]
         for panel in dict.fromkeys(s["panel"] for s in series):
             rows = []
@@ -257,7 +253,7 @@ def _convergence_section(df, swept, study: Study) -> list[str]:
                 row = {"series": s["label"], sx: _joined(xs_all)}
                 for k in others:
                     vals = [numeric(pts[pts["_x"] == x], k).iloc[0] for x in xs_all]
-                    row[_short_x(k)] = _joined(vals) if len(set(vals)) > 1 else f"{vals[0]:g}"
+                    row[figs.short_x(k)] = _joined(vals) if len(set(vals)) > 1 else f"{vals[0]:g}"
                 row[f"{opts.metric}"] = " / ".join(cells)
                 if zero.notna().any():
                     row["operator_moment"] = _joined(zero.values)
