@@ -1,4 +1,5 @@
-"""Errors that are the user's to fix: the CLI prints them as one line each and exits 2."""
+"""sphlab's exceptions: the user's mistakes (one line each, exit 2), broken plugins (exit 3), and
+the end of an unstable run (a result, not an error: status 'unstable' with its reason)."""
 
 
 class UserError(Exception):
@@ -14,3 +15,8 @@ class UserError(Exception):
 
 class PluginError(Exception):
     """A broken plugin distribution: duplicate names, an entry point that fails to import."""
+
+
+class Unstable(Exception):
+    """Raised inside a run to end it with status 'unstable'; the message is the reason a study
+    tabulates."""

@@ -13,6 +13,8 @@ import re
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from .errors import Unstable
+
 # The metrics a scene reports as nu_estimate / nu (nu_eff_ratio, nu_delta_ratio, ...).
 VISCOSITY_RATIO = re.compile(r"^nu_[a-z_]*ratio[a-z_]*$")
 
@@ -47,10 +49,6 @@ def profile_noise(u: np.ndarray, U: float) -> float:
         return 0.0
     d2 = u[2:] - 2 * u[1:-1] + u[:-2]
     return float(np.sqrt(np.mean(d2 * d2) / 6.0) / U)
-
-
-class Unstable(Exception):
-    """Raised inside a run to end it with status 'unstable'."""
 
 
 class StabilityMonitor:

@@ -17,8 +17,8 @@ import numpy as np
 from . import __version__, limits
 from .config import to_dict
 from .diagnostics.sampled import diagnostics
-from .errors import PluginError, UserError
-from .monitor import StabilityMonitor, Unstable, monitor_params, profile_noise
+from .errors import PluginError, Unstable, UserError
+from .monitor import StabilityMonitor, monitor_params, profile_noise
 from .registry import registries
 from .scenes.base import RunRecord
 from .state import State
@@ -38,6 +38,7 @@ class RunResult:
     snapshots: list = field(default_factory=list)  # [(t, {field: array}), ...]
     traceback: str = ""
     probes: list = field(default_factory=list)  # the diagnostics sampled (not written)
+    measures: dict = field(default_factory=dict)  # the scene's own part of metrics
 
 
 def assemble(cfg, sizes: bool = True):
@@ -138,12 +139,14 @@ def _plan(cfg, scene, dt) -> _Plan:
                  {int(round(i * n / k)) for i in range(1, k + 1)} if k else set())
 
 
-def simulate(cfg, progress=None) -> RunResult:
-    """Run a validated config. ``progress(fraction, text)`` is called as the run advances."""
+def simulate(cfg, progress=None, plugins: dict | None = None) -> RunResult:
+    """Run a validated config. ``progress(fraction, text)`` is called as the run advances.
+    ``plugins`` (family -> instance, every family) replaces the config's plugin sections:
+    the checks of :mod:`sphlab.testing` run a plugin instance that need not be installed."""
     numba.set_num_threads(min(cfg.run.threads, numba.config.NUMBA_NUM_THREADS))
     # validated at the edge (sphlab run, validate, a study's validation) with the size guards;
     # here, in what may be a worker sharing its memory with other runs, without them
-    plugins = assemble(cfg, sizes=False)
+    plugins = plugins if plugins is not None else assemble(cfg, sizes=False)
     scheme, scene = plugins["scheme"], plugins["scene"]
     plan = _plan(cfg, scene, scheme.dt)
     res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__},
@@ -313,7 +316,8 @@ def _finish(res, record, monitor) -> None:
     """The scene's measures, the coupling check, and the run's conservation and order summaries."""
     if res.metrics["status"] != "failed" and len(res.samples) >= 2:
         try:
-            res.metrics.update(_measure(record.plugins["scene"], res, record))
+            res.measures = _measure(record.plugins["scene"], res, record)
+            res.metrics.update(res.measures)
         except Exception as exc:
             res.metrics.update(status="failed", status_reason=f"measure: {type(exc).__name__}: {exc}")
             res.traceback = traceback.format_exc()

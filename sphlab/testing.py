@@ -20,12 +20,17 @@ import math
 
 import numba as nb
 import numpy as np
+from pydantic import Field
 
 from .errors import PluginError
 from .kernels.tensor import grad_w_g, tensor_arrays, w_g
+from .particles import Particles
+from .scenes.base import Scene, SceneParams
+from .space import Domain
 from .specialize import binding
 
-__all__ = ["check_kernel", "check_wall_model", "check_orientation"]
+__all__ = ["check_kernel", "check_wall_model", "check_orientation", "check_scene",
+           "check_scheme", "PeriodicBox"]
 
 
 def _instance(plugin):
@@ -325,3 +330,213 @@ def check_orientation(orientation, seed: int = 0, sign_symmetric: bool = True) -
                  f"v -> -v turns particle {i}'s axis from {theta[i]:.6g} to {p.theta[i]:.6g} rad "
                  f"(an axis has no sign; pass sign_symmetric=False if that is intended)")
         p.vx[:], p.vy[:] = before["vx"], before["vy"]
+
+
+# ---------------------------------------------------------------------------------------------
+# Scenes
+
+
+def _walls_problems(scene, p, nf: int) -> list[str]:
+    """What is wrong with a built scene's particle layout and walls (empty: nothing)."""
+    n = len(p)
+    out = []
+    if not (0 < nf <= n):
+        return [f"build returned {nf} fluid particles of {n}"]
+    kinds = np.asarray(p.kind)
+    if np.any(kinds[:nf] != 0) or np.any(kinds[nf:] == 0):
+        out.append("fluid particles must come first (kind 0), wall particles after (kind != 0)")
+    if not all(np.all(np.isfinite(a)) for a in (p.x, p.y, p.m)) or np.any(p.m <= 0):
+        out.append("positions and masses must be finite, masses positive")
+    cover = np.zeros(n, dtype=int)
+    for wall in scene.walls:
+        idx = np.arange(n)[wall.index]
+        if idx.size and idx.min() < nf:
+            out.append(f"wall {wall.name!r} covers fluid particles (its slice starts at "
+                       f"{idx.min()}, the fluid ends at {nf})")
+        cover[idx] += 1
+        if idx.size and np.any(p.noslip[idx] != wall.noslip):
+            out.append(f"wall {wall.name!r}: p.noslip of its particles is not its noslip "
+                       f"({wall.noslip})")
+    twice, never = np.flatnonzero(cover[nf:] > 1) + nf, np.flatnonzero(cover[nf:] == 0) + nf
+    if twice.size:
+        out.append(f"{twice.size} wall particles belong to two walls (first: {twice[0]})")
+    if never.size:
+        out.append(f"{never.size} wall particles belong to no wall (first: {never[0]}): "
+                   f"Scene.set_walls would leave them at rest")
+    norm = np.hypot(p.nx[nf:], p.ny[nf:])
+    bad = np.flatnonzero(np.abs(norm - 1.0) > 1e-9)
+    if bad.size:
+        out.append(f"{bad.size} wall particles have no unit normal (first: {bad[0] + nf}, "
+                   f"|n| = {norm[bad[0]]:.6g})")
+    return out
+
+
+def _measure_problems(metrics: dict, nu: float) -> list[str]:
+    """What in a scene's measures breaks the conventions of docs/plugins.md."""
+    out = []
+    for key, value in metrics.items():
+        if key == "warnings":
+            if not (isinstance(value, list) and all(isinstance(w, str) for w in value)):
+                out.append(f"'warnings' must be a list of strings, not {value!r}")
+            continue
+        if value is None:
+            own = {key, key.replace("_ratio", ""), key.replace("_excess", ""),
+                   key.replace("nu_excess", "nu_eff")}
+            if key.startswith("nu_") and not any(f"{k}_flag" in metrics for k in own):
+                out.append(f"{key!r} is None without a {key.replace('_ratio', '')}_flag saying why")
+            continue
+        if isinstance(value, (bool, str)):
+            continue
+        if not isinstance(value, (int, float, np.integer, np.floating)):
+            out.append(f"{key!r} is a {type(value).__name__}; measures are numbers, strings, "
+                       f"None with a flag, or the warnings list")
+        elif not math.isfinite(float(value)):
+            out.append(f"{key!r} is {value}: a number the run cannot give is None with a "
+                       f"{key}_flag")
+    for key, value in metrics.items():
+        head, sep, tail = key.partition("_ratio")
+        if not (key.startswith("nu_") and sep) or not isinstance(value, float):
+            continue
+        if head + tail not in metrics and head not in metrics:
+            out.append(f"{key!r} has no estimate {head!r} beside it")
+        # a suffix without its own estimate names a variant (nu_flux_ratio_inner): no equality
+        estimate = metrics.get(head + tail)
+        if nu > 0 and isinstance(estimate, float) and abs(value - estimate / nu) > 1e-9 * max(
+                1.0, abs(value)):
+            out.append(f"{key!r} = {value:.8g} is not {head + tail} / nu = {estimate / nu:.8g}")
+    return out
+
+
+def check_scene(scene, kernel=None, steps: int = 40, nu: float = 0.1, seed: int = 0) -> None:
+    """Check a scene (its class with default parameters, or an instance) as sphlab runs it.
+
+    * ``build`` puts the fluid first, the walls after, with finite positions and positive
+      masses; its :class:`~sphlab.scenes.base.Wall` slices cover every wall particle exactly
+      once, with ``p.noslip`` equal to the wall's, and every wall particle has a unit normal;
+    * a short run (the paper's scheme with its defaults, Morris viscosity ``nu``, ``steps``
+      steps sampled four times, seeded) ends ``ok``, and ``measure`` keeps the conventions
+      of docs/plugins.md: plain numbers or strings, finite, a ``nu_*`` None with a flag (its
+      own ``<key>_flag`` or its estimate's: ``_ratio``, ``_excess`` dropped), ``warnings`` a
+      list of strings, every ``nu_<estimator>_ratio`` beside its estimate and equal to it
+      over nu. (``decoupled`` passes too: a few steps may not couple a flow to its nu.)
+    """
+    from .config import validate
+    from .registry import registry
+    from .run import simulate
+
+    sc = _instance(scene)
+    label = _label(scene)
+    kern = _instance(kernel) if kernel is not None else registry("kernel").get("m4")()
+    p, nf, _ = sc.build(kern, np.random.default_rng(seed))
+    problems = _walls_problems(sc, p, nf)
+    _require(not problems, label, "; ".join(problems))
+    visc = registry("viscosity").get("morris")
+    plugins = _default_plugins(scene=sc, kernel=kern, viscosity=visc(visc.Params(nu=nu)))
+    problems = sc.check(plugins)
+    _require(not problems, label, "check against the default plugins: " + "; ".join(problems))
+    t_end = steps * plugins["scheme"].dt
+    cfg = validate({"scene": {"name": "rayleigh"}, "seed": seed,  # its plugins: ``plugins``
+                    "run": {"t_end": t_end, "sample_every": t_end / 4, "snapshots": 0,
+                            "figures": False}}, source=f"check_scene({sc.name})")
+    res = simulate(cfg, plugins=plugins)
+    m = res.metrics
+    _require(m["status"] in ("ok", "decoupled"), label,
+             f"a {steps}-step run ended {m['status']}: {m['status_reason']}")
+    _require(bool(res.measures), label, "measure returned nothing from a run with samples")
+    problems = _measure_problems(res.measures, nu)
+    _require(not problems, label, "measure: " + "; ".join(problems))
+
+
+# ---------------------------------------------------------------------------------------------
+# Schemes
+
+
+class PeriodicBoxParams(SceneParams):
+    n: int = Field(16, ge=6, description="particles per side (spacing dx)")
+    speed: float = Field(0.1, ge=0, description="std of the random initial velocity")
+
+
+class PeriodicBox(Scene):
+    """A doubly periodic box of n x n fluid particles on a lattice of spacing dx displaced by
+    ``jitter``, with random velocities of std ``speed``, and no walls: where a scheme's pair
+    terms alone act (not installed as a scene; for :func:`check_scheme`)."""
+
+    name = "periodic_box"
+    Params = PeriodicBoxParams
+
+    def build(self, kernel, rng):
+        prm = self.params
+        n, dx, nn = prm.n, prm.dx, prm.n * prm.n
+        g = (np.arange(n) + 0.5) * dx
+        X, Y = np.meshgrid(g, g, indexing="ij")
+        p = Particles.allocate(nn)
+        p.x[:] = (X.ravel() + rng.uniform(-prm.jitter, prm.jitter, nn) * dx) % (n * dx)
+        p.y[:] = (Y.ravel() + rng.uniform(-prm.jitter, prm.jitter, nn) * dx) % (n * dx)
+        p.vx[:] = rng.normal(0, prm.speed, nn)
+        p.vy[:] = rng.normal(0, prm.speed, nn)
+        self.walls = ()
+        return p, nn, Domain((0.0, 0.0), (n * dx, n * dx), (True, True))
+
+    def reference_speed(self) -> float:
+        return max(4.0 * self.params.speed, 1e-3)
+
+
+def _box_run(scheme, box, steps: int, nu: float, seed: int):
+    """(state, momentum before, after, sum m|v| after, velocities before) of ``steps`` steps
+    of ``scheme`` in ``box`` with Morris viscosity ``nu``."""
+    from .registry import registry
+    from .state import State
+
+    visc = registry("viscosity").get("morris")
+    plugins = _default_plugins(scene=box, scheme=scheme, viscosity=visc(visc.Params(nu=nu)))
+    problems = [line for plugin in plugins.values() for line in plugin.check(plugins)]
+    if problems:
+        raise AssertionError(f"{_label(scheme)}: in the periodic box: " + "; ".join(problems))
+    st = State.from_plugins(plugins, rng=np.random.default_rng(seed))
+    scheme.prepare(st)
+    p, nf = st.p, st.nf
+    m = p.m[:nf]
+    v0 = np.concatenate([p.vx[:nf], p.vy[:nf]])
+    before = np.array([np.sum(m * p.vx[:nf]), np.sum(m * p.vy[:nf])])
+    for _ in range(steps):
+        scheme.step(st)
+    after = np.array([np.sum(m * p.vx[:nf]), np.sum(m * p.vy[:nf])])
+    return st, before, after, float(np.sum(m * np.hypot(p.vx[:nf], p.vy[:nf]))), v0
+
+
+def check_scheme(scheme, steps: int = 40, nu: float = 0.1, seed: int = 0,
+                 conserves_momentum: bool = True) -> None:
+    """Check a scheme (its class with default parameters, or an instance) in a periodic box
+    without walls (:class:`PeriodicBox`, M4 at h = dx, Morris viscosity ``nu``).
+
+    * from a jittered lattice with random velocities, ``steps`` steps keep every position and
+      velocity finite and change the velocities (the test is not vacuous);
+    * with ``conserves_momentum`` (pass False for a scheme with one-sided terms, and say why in
+      its docs) linear momentum changes by round-off only: 1e-12 of sum m |v|;
+    * the same seed gives the same bits (no unseeded randomness, no racing reductions);
+    * a square lattice at rest stays at rest: every speed under 1e-10 after ``steps`` steps
+      (by symmetry every pair sum of a perfect lattice is zero).
+    """
+    cls = scheme if isinstance(scheme, type) else type(scheme)
+    label = _label(scheme)
+    fresh = lambda: cls(_instance(scheme).params)  # noqa: E731 (a scheme keeps state)
+    st, before, after, scale, v0 = _box_run(fresh(), PeriodicBox(), steps, nu, seed)
+    p, nf = st.p, st.nf
+    finite = all(np.all(np.isfinite(a[:nf])) for a in (p.x, p.y, p.vx, p.vy))
+    _require(finite, label, f"positions or velocities not finite after {steps} steps")
+    moved = float(np.max(np.abs(np.concatenate([p.vx[:nf], p.vy[:nf]]) - v0)))
+    _require(moved > 1e-6, label, f"{steps} steps changed no velocity by more than {moved:.3g}")
+    if conserves_momentum:
+        drift = np.abs(after - before)
+        _require(np.all(drift <= 1e-12 * scale), label,
+                 f"linear momentum changed by ({drift[0]:.3g}, {drift[1]:.3g}) in {steps} steps, "
+                 f"over 1e-12 of sum m|v| = {scale:.4g} (pass conserves_momentum=False for a "
+                 f"scheme with one-sided terms)")
+    again = _box_run(fresh(), PeriodicBox(), steps, nu, seed)[0]
+    _require(all(np.array_equal(getattr(again.p, k), getattr(p, k)) for k in ("x", "y", "vx", "vy")),
+             label, "two runs from the same seed differ")
+    rest = PeriodicBox(PeriodicBox.Params(jitter=0.0, speed=0.0))
+    st = _box_run(fresh(), rest, steps, nu, seed)[0]
+    vmax = float(np.max(np.hypot(st.p.vx[:st.nf], st.p.vy[:st.nf])))
+    _require(vmax < 1e-10, label, f"a square lattice at rest reached speed {vmax:.3g} in {steps} "
+             f"steps (by symmetry its pair sums are zero)")

@@ -44,12 +44,13 @@ def kernel(name, **kw):
     return cls(cls.Params(**kw))
 
 
-def state(k, scheme_params, jitter=0.0, seed=0):
+def state(k, scheme_params, jitter=0.0, seed=0, viscosity=None):
     scene = Lattice(jitter)
     regs = {f: registry(f) for f in ("viscosity", "wall_model", "orientation", "scheme")}
     cls = regs["scheme"].get("density_homogenization")
     scheme = cls(cls.Params(relax_steps=0, **scheme_params))
-    st = State.from_plugins(dict(scene=scene, kernel=k, viscosity=regs["viscosity"].get("none")(),
+    visc = viscosity or regs["viscosity"].get("none")()
+    st = State.from_plugins(dict(scene=scene, kernel=k, viscosity=visc,
                                  wall_model=regs["wall_model"].get("normal_only")(),
                                  orientation=regs["orientation"].get("fixed")(), scheme=scheme),
                             rng=np.random.default_rng(seed))
@@ -118,6 +119,19 @@ def test_the_bound_separates_a_quiet_lattice_from_one_that_blows_up(n_iter):
     assert _max_speed_after(k, n_iter, 1.25) == math.inf
     if n_iter == 1:
         assert _max_speed_after(k, n_iter, 0.9 * 2 / critical_lambda(1)) == math.inf
+
+
+def test_the_viscous_time_step_fraction_uses_the_kernels_short_axis():
+    # the explicit predictor's bound 0.125 b^2 / nu; b^2 = h^2 (1 - f) for the elliptic kernel:
+    # at f = 0.7, h = 1, nu = 0.15, dt = 0.25 the paper's f sweep sits exactly on it
+    cls = registry("viscosity").get("morris")
+    visc = cls(cls.Params(nu=0.15))
+    for k, expect in ((kernel("m4", h=1.0), 0.25 * 0.15 / 0.125),
+                      (kernel("elliptic", h=1.0, f=0.7), 0.25 * 0.15 / (0.125 * 0.3))):
+        scheme, st = state(k, {"dt": 0.25, "iterations": 4}, viscosity=visc)
+        assert scheme.describe(st)["viscous_dt_fraction"] == pytest.approx(expect, rel=1e-12)
+    scheme, st = state(kernel("m4", h=1.0), {"dt": 0.25, "iterations": 4})
+    assert scheme.describe(st)["viscous_dt_fraction"] == 0.0  # inviscid: no bound
 
 
 def test_bound_fraction_and_mach_set_c_and_exclude_each_other():

@@ -13,7 +13,7 @@ import pytest
 
 from sphlab.config import load_config
 from sphlab.errors import UserError
-from sphlab.monitor import Unstable
+from sphlab.errors import Unstable
 from sphlab.particles import Particles
 from sphlab.run import simulate
 from sphlab.space import Domain

@@ -13,7 +13,7 @@ import pytest
 
 from sphlab.config import load_config
 from sphlab.errors import UserError
-from sphlab.monitor import Unstable
+from sphlab.errors import Unstable
 from sphlab.run import simulate
 from transport_cases import (AT_REST, CONFIGS, QUIET, box, config_state, m4_grad_brute,
                              max_speed, momentum)

@@ -17,7 +17,7 @@ import pytest
 from sphlab import cli
 from sphlab.config import load_config
 from sphlab.errors import UserError
-from sphlab.monitor import Unstable
+from sphlab.errors import Unstable
 from sphlab.particles import Particles
 from sphlab.registry import registry
 from sphlab.run import assemble, simulate

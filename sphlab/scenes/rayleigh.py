@@ -135,10 +135,12 @@ class Rayleigh(ChannelScene):
         if not np.isfinite(delta):
             warnings.append(f"no delta(0.01 U) at t = {t_last:g}: the profile never falls to "
                             f"0.01 U below the lid; raise scene.height")
+            out["nu_delta_flag"] = "layer reaches lid"
         elif delta < MIN_DELTA_SPACINGS * dy:
             warnings.append(f"no delta(0.01 U) estimate: the layer is {delta / dy:.2g} spacings "
                             f"thick at t = {t_last:g}, below {MIN_DELTA_SPACINGS:g}; raise "
                             f"run.t_end or viscosity.nu")
+            out["nu_delta_flag"] = "layer too thin"
         else:
             value = fits.nu_from_delta(delta, t_last)
         with_ratio(out, "nu_delta", value, nu, "nu_delta_ratio", "nu_delta_excess")

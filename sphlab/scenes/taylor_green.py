@@ -88,6 +88,9 @@ class TaylorGreen(Scene):
     Params = TaylorGreenParams
     default_t_end = 250.0  # five eddy turnovers L / U at L = 50, PySPH's t = 5
     default_sample_every = 5.0
+    # binned on a disordered start (a glass, or a lattice reorganising under the first strain)
+    # the mode's profile is noisier than a channel's; noise_final and the fit say if it stays
+    monitor_defaults: ClassVar[dict] = {"max_noise": 0.15}
     boostable: ClassVar[bool] = True  # scene.frame_velocity: the module docstring's "Frame"
 
     @property

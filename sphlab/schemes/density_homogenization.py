@@ -30,6 +30,7 @@ from ..space import wrap
 from . import Scheme
 from .corrector_stability import (correction_bound, correction_for_mach, corrector_mach,
                                   lattice_response)
+from .wcsph import VISCOUS
 
 
 class DHParams(Params):
@@ -111,7 +112,12 @@ class DensityHomogenization(Scheme):
         """The corrector's strength as C, as a fraction of its linear stability bound on the
         scene's lattice, and as the effective Mach number of long waves (weakest direction)."""
         prm, resp = self.params, self._response
-        return {"corrector_C": self.strength,
+        nu, h = st.viscosity.nu, min(st.kernel.axes())
+        # the explicit predictor's viscous bound (the explicit schemes refuse a dt above it);
+        # reported, not enforced: the paper's f sweep runs past it, and where it does is a result
+        over = prm.dt / (VISCOUS * h * h / nu) if nu > 0 else 0.0
+        return {"viscous_dt_fraction": over,
+                "corrector_C": self.strength,
                 "corrector_bound_fraction": self.strength / correction_bound(resp, prm.iterations,
                                                                              prm.dt),
                 "corrector_mach": corrector_mach(resp, prm.iterations, prm.dt, self.strength,

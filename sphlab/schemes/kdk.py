@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from ..monitor import Unstable
+from ..errors import Unstable
 
 FORCE = 0.25  # the force bound's literature constant
 

@@ -122,7 +122,7 @@ from pydantic import Field
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import cg
 
-from ..monitor import Unstable
+from ..errors import Unstable
 from ..registry import Params
 from ..space import wrap
 from ..specialize import passes_for, plugin_functions

@@ -8,7 +8,7 @@ from sphlab.config import load_config
 from sphlab.run import assemble, simulate
 from sphlab.scenes.base import RunRecord
 from sphlab.state import State
-from sphlab.testing import check_wall_model
+from sphlab.testing import check_scene, check_wall_model
 from sphlab_plate import PartialSlipWall, StoppedPlate
 from sphlab_plate.scene import StoppedPlateParams, stopped_plate_profile
 from sphlab_plate.walls import PartialSlipParams, project_partial
@@ -31,6 +31,12 @@ def _config(tmp_path, **sections):
     path = tmp_path / "plate.yaml"
     path.write_text(yaml.safe_dump({**RUN, **sections}))
     return load_config(path)
+
+
+def test_the_stopped_plate_passes_the_scene_checks():
+    # walls cover their particles once with unit normals; measure keeps the conventions
+    check_scene(StoppedPlate(StoppedPlateParams(length=6.0, height=12.0, t_stop=1.0,
+                                                fit_from=1.0)))
 
 
 @pytest.mark.parametrize("keep", [0.0, 0.5, 1.0])
