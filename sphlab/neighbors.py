@@ -16,9 +16,10 @@ A run's kernels turn every step, so its list is searched with the circle (valid 
 orientation) and then *refined* to the current ellipses (:meth:`NeighborList.refine`): the
 pairs the passes loop over (:attr:`NeighborList.rows`) are those of the circle's table with
 b inside a's support or a inside b's, widened by the skin, at the positions the table was
-built at. At f = 0.6 the circle holds 2.5x the pairs of the ellipses; the passes then sum
-over the ellipses' pairs only. The circle's own table (``table``, ``counts``) stays for
-whoever needs the round neighbourhood (the orientation strategies, the order diagnostic).
+built at. The circle holds about alpha / beta times the ellipses' pairs (their areas' ratio;
+measured: docs/decisions.md, issue 14); the passes then sum over the ellipses' pairs only.
+The circle's own table (``table``, ``counts``) stays for whoever needs the round
+neighbourhood (the orientation strategies, the order diagnostic).
 """
 
 from __future__ import annotations

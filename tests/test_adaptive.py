@@ -282,3 +282,51 @@ def test_velocity_noise_without_a_mean_flow_does_not_turn_the_axes():
     assert inner.sum() > 100
     rms = {k: float(np.sqrt(np.mean(v ** 2))) for k, v in res.items()}
     assert rms[2.0] < 1.0 and rms[0.0] > 2.5, rms
+
+
+def _boosted_axes(strat, vx, vy, boost, rng_seed=7, updates=5):
+    """Axes after ``updates`` updates of a sheared, noisy patch whose velocity is boosted by
+    ``boost`` along x: the same particles, the same noise."""
+    rng = np.random.default_rng(rng_seed)
+    x, y = patch(rng, n=16)
+    st = bare_state(x, y, np.zeros(x.size), np.zeros(x.size), np.zeros(x.size))
+    for k in range(updates):
+        st.p.vx[:] = vx(x, y) + 0.02 * rng.standard_normal(x.size) + boost
+        st.p.vy[:] = vy(x, y) + 0.02 * rng.standard_normal(x.size)
+        st.t = 0.25 * k
+        strat.update(st)
+    return st.p.theta.copy(), np.maximum(np.abs(x), np.abs(y)) < 7.5 - 2 * KERNEL.support
+
+
+@pytest.mark.parametrize("follow", ["velocity", "gradient"])
+def test_only_the_gradient_axes_are_the_same_in_a_moving_frame(follow):
+    """A vortex-like shear u = 0.1 (y, -0.5 x) seen from a frame moving at -2 U along x: the
+    velocity axes all turn along the boost, the gradient axes (L is the same in both frames)
+    agree with the frame at rest to round-off."""
+    cls = AdaptiveOrientation
+    shear_u, shear_v = (lambda x, y: 0.1 * y), (lambda x, y: -0.05 * x)
+    got = {}
+    for boost in (0.0, 2.0):
+        strat = cls(cls.Params(follow=follow, max_turn_deg=None))
+        got[boost], inner = _boosted_axes(strat, shear_u, shear_v, boost)
+    gap = axis_error(got[2.0][inner], got[0.0][inner])
+    if follow == "gradient":
+        assert gap.max() < 1e-9, gap.max()
+    else:
+        assert np.median(gap) > 0.1, np.median(gap)
+
+
+def test_gradient_axes_lie_along_a_planar_shear_for_either_sign():
+    """u = +-gamma y: the slip direction is x whatever the sign and the frame's speed."""
+    cls = AdaptiveOrientation
+    for gamma, boost in ((0.1, 0.0), (-0.1, 0.0), (0.1, 3.0)):
+        strat = cls(cls.Params(follow="gradient", max_turn_deg=None, dead_band_deg=0.0))
+        theta, inner = _boosted_axes(strat, lambda x, y: gamma * y, lambda x, y: 0 * x, boost,
+                                     updates=1)
+        # the noise (0.02 a component) tilts the smoothed gradient by well under a degree
+        assert np.degrees(axis_error(theta[inner], 0.0)).max() < 2.0, (gamma, boost)
+
+
+def test_gradient_axes_pass_the_orientation_checks():
+    from sphlab.testing import check_orientation
+    check_orientation(AdaptiveOrientation(AdaptiveOrientation.Params(follow="gradient")))

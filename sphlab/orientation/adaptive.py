@@ -25,12 +25,16 @@ the scene (issue 14's flow-agnostic strategy; measured in docs/results.md).
   turning it does): circular where the flow stops. Off by default: it made the channel worse
   (the near-wall fluid then carries the circular kernel's viscosity).
 
-Measured (docs/flow_agnostic/, docs/results.md "Open problems of the elliptic kernel"; means
-over seeds 0-2, t = 400): nu_num (the 1-D diffusion fit) of the parabolic channel (f = 0.4)
-0.0196 against the fixed axis's 0.0189, of the annulus (f = 0.6) 0.0070 against the analytic
-axes' 0.0071; the Rayleigh flow (f = 0.6, h = 1.3) nu_eff / nu by the free erfc fit 1.058
-against the fixed axis's 1.051. Without the two
-additions (sphlab <= 0.6, seed 0): 0.0235, 0.0122 and, at h = spacing, no diffusion profile.
+* ``follow: gradient`` takes the smoothed flow's slip direction instead, the principal axis of
+  h^2 L L^T (L its renormalised gradient, as the ``shear`` strategy reads it; ASPH reads the
+  kernel's shape from L too: Shapiro et al. 1996, ApJS 103, 269; Owen et al. 1998, ApJS 116,
+  155). A uniform boost changes the mean flow's direction everywhere and L nowhere, so these
+  axes do not depend on the frame; the velocity axes do. It has no streamline turn (that rate
+  needs the velocity), and its rest speeds are spreads of velocity across h: rest_speed times
+  U, or times the fluid's rms h |L| now, and the local noise as above.
+
+The measurements that set the defaults, and the comparison of both ``follow`` modes on flows
+that set none of them: docs/results.md, "The flattening factor f and the orientation".
 """
 
 from __future__ import annotations
@@ -44,7 +48,7 @@ from pydantic import Field
 
 from . import Orientation
 from .mean_flow import mean_flow_of, mean_velocity
-from .shear import velocity_gradient
+from .shear import slip_tensors, velocity_gradient
 from .velocity import RestSpeedParams, TurnLimited, blend_axis
 
 
@@ -84,22 +88,41 @@ class AdaptiveParams(RestSpeedParams):
     noise_rest: float = Field(2.0, ge=0, le=10,
                               description="a mean flow slower than this times the local rms of "
                                           "v - u_bar counts as rest (0: off)")
+    # The mean flow's direction changes under a uniform boost (every axis turns along it), its
+    # gradient does not: ``gradient`` takes the smoothed flow's slip direction, the principal
+    # axis of L L^T (the ``shear`` strategy's), with the rest speeds measured as h |L| (the
+    # smoothed velocity's spread across h) and no streamline turn, which needs the velocity.
+    follow: Literal["velocity", "gradient"] = Field(
+        "velocity", description="velocity: along the smoothed mean flow; gradient: along its "
+                                "slip direction (frame independent)")
+
+
+@nb.njit(cache=True, inline="always")
+def banded_turn(c2, s2, eps2, prev, use_prev, angle0, max_turn, band):
+    """The axis ``prev`` towards the direction of (c2, s2) (blended with the rest direction at
+    eps2), turned only by what exceeds ``band`` and by at most ``max_turn``, the shorter way
+    round mod pi."""
+    d = blend_axis(c2, s2, eps2, prev if use_prev else angle0) - prev
+    d -= math.pi * math.floor(d / math.pi + 0.5)
+    turn = max(abs(d) - band, 0.0)
+    t = prev + math.copysign(min(turn, max_turn), d)
+    return t - math.pi * math.floor(t / math.pi + 0.5)
 
 
 @nb.njit(cache=True)
 def banded_axes(ux, uy, nf, eps2, use_prev, angle0, max_turn, band, theta):
-    """Each axis towards the mean flow's (blended with the rest direction at eps2[a]), turning
-    only by what exceeds ``band`` and by at most ``max_turn`` a step, the shorter way round mod
-    pi."""
+    """Each axis towards the mean flow's direction, behind the dead band."""
     for a in range(nf):
-        prev = theta[a]
-        c2 = ux[a] * ux[a] - uy[a] * uy[a]
-        s2 = 2.0 * ux[a] * uy[a]
-        d = blend_axis(c2, s2, eps2[a], prev if use_prev else angle0) - prev
-        d -= math.pi * math.floor(d / math.pi + 0.5)
-        turn = max(abs(d) - band, 0.0)
-        t = prev + math.copysign(min(turn, max_turn), d)
-        theta[a] = t - math.pi * math.floor(t / math.pi + 0.5)
+        theta[a] = banded_turn(ux[a] * ux[a] - uy[a] * uy[a], 2.0 * ux[a] * uy[a], eps2[a],
+                               theta[a], use_prev, angle0, max_turn, band)
+
+
+@nb.njit(cache=True)
+def banded_tensor_axes(c2, s2, nf, eps2, use_prev, angle0, max_turn, band, theta):
+    """Each axis towards the direction of a doubled-angle tensor (c2, s2), behind the band."""
+    for a in range(nf):
+        theta[a] = banded_turn(c2[a], s2[a], eps2[a], theta[a], use_prev, angle0, max_turn,
+                               band)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -132,9 +155,9 @@ def local_variance(state, mean=None) -> np.ndarray:
     return np.maximum(mean_sq - ux * ux - uy * uy, 0.0)
 
 
-def flattening_target(ux, uy, eps2):
-    """u^2 / (u^2 + eps^2), and 0 where both vanish (fluid at rest, no rest speed)."""
-    s2 = ux * ux + uy * uy
+def flattening_target(s2, eps2):
+    """s^2 / (s^2 + eps^2) of a direction's strength s^2 (the mean speed squared, or the slip
+    tensor's), and 0 where both vanish (fluid at rest, no rest speed)."""
     den = s2 + eps2
     return np.divide(s2, den, out=np.zeros_like(s2), where=den > 0)
 
@@ -154,31 +177,61 @@ class AdaptiveOrientation(TurnLimited, Orientation):
         prm, nf = self.params, state.nf
         once = mean_flow_of(state, 1)  # the first smoothing pass, and the variance's mean
         ux, uy = mean_flow_of(state, prm.smoothing_passes - 1, start=once)
-        eps2 = self.rest_speeds2(state, once)
-        # the time since the last update: the turn is a rate times it (0 at the first update)
-        elapsed, self._t_last = state.t - getattr(self, "_t_last", state.t), state.t
-        if prm.corotate and elapsed > 0.0:
-            p, k = state.p, state.kernel
-            corotated_axes(p.x, p.y, np.concatenate([ux, p.vx[nf:]]),
-                           np.concatenate([uy, p.vy[nf:]]), p.m, p.rho, p.kind, p.noslip,
-                           state.nl.table, state.nl.counts, state.period, nf,
-                           k.support * k.params.h, eps2, elapsed, p.theta)
         use_prev, angle0, turn = prm.rest()
         band = math.radians(prm.dead_band_deg) if prm.max_turn_deg is not None else 0.0
-        banded_axes(ux, uy, nf, eps2, use_prev, angle0, turn, band, state.p.theta)
+        theta = state.p.theta
+        if prm.follow == "gradient":
+            c2, s2 = self.slip(state, ux, uy)
+            strength = np.hypot(c2, s2)
+            eps2 = self.rest_speeds2(state, once, strength)
+            banded_tensor_axes(c2, s2, nf, eps2, use_prev, angle0, turn, band, theta)
+        else:
+            eps2 = self.rest_speeds2(state, once)
+            self.corotate(state, ux, uy, eps2)
+            banded_axes(ux, uy, nf, eps2, use_prev, angle0, turn, band, theta)
+            strength = ux * ux + uy * uy
         if not prm.flatten_by_speed:
             return
         flat = state.flatten()
-        target = flattening_target(ux, uy, eps2)
+        target = flattening_target(strength, eps2)
         step = prm.max_flatten_step if prm.max_turn_deg is not None else 1.0
         flat[:nf] += np.clip(target - flat[:nf], -step, step)
 
-    def rest_speeds2(self, state, once) -> np.ndarray:
+    def corotate(self, state, ux, uy, eps2) -> None:
+        """Each axis turned with its streamline over the time since the last update."""
+        # the time since the last update: the turn is a rate times it (0 at the first update)
+        elapsed, self._t_last = state.t - getattr(self, "_t_last", state.t), state.t
+        if not (self.params.corotate and elapsed > 0.0):
+            return
+        p, k, nf = state.p, state.kernel, state.nf
+        corotated_axes(p.x, p.y, np.concatenate([ux, p.vx[nf:]]),
+                       np.concatenate([uy, p.vy[nf:]]), p.m, p.rho, p.kind, p.noslip,
+                       state.nl.table, state.nl.counts, state.period, nf,
+                       k.support * k.params.h, eps2, elapsed, p.theta)
+
+    @staticmethod
+    def slip(state, ux, uy):
+        """The doubled-angle slip tensor h^2 L L^T of the smoothed flow (ux, uy) (walls: their
+        own velocities) at every fluid particle."""
+        p, k, nf = state.p, state.kernel, state.nf
+        c2, s2 = np.empty(nf), np.empty(nf)
+        slip_tensors(p.x, p.y, np.concatenate([ux, p.vx[nf:]]), np.concatenate([uy, p.vy[nf:]]),
+                     p.m, p.rho, p.kind, p.noslip, state.nl.table, state.nl.counts,
+                     state.period, nf, k.support * k.params.h, k.params.h, c2, s2)
+        return c2, s2
+
+    def rest_speeds2(self, state, once, strength=None) -> np.ndarray:
         """Each fluid particle's squared rest speed: the global one, or noise_rest times its
         neighbourhood's velocity fluctuation where that is larger (``once``: the one-pass mean
-        velocity)."""
-        prm = self.params
-        eps2 = np.full(state.nf, prm.rest_speed2(state))
+        velocity). With ``strength`` (the slip tensor's, a squared speed) the global one is
+        rest_speed times U, or times the fluid's rms of h |L| now: no velocity enters it."""
+        prm, nf = self.params, state.nf
+        if strength is None:
+            eps2 = np.full(nf, prm.rest_speed2(state))
+        elif prm.rest_speed_of == "reference":
+            eps2 = np.full(nf, (prm.rest_speed * state.scene.reference_speed()) ** 2)
+        else:
+            eps2 = np.full(nf, prm.rest_speed ** 2 * float(np.mean(strength)) if nf else 0.0)
         if prm.noise_rest > 0.0:
             np.maximum(eps2, prm.noise_rest ** 2 * local_variance(state, once), out=eps2)
         return eps2

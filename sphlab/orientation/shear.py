@@ -97,6 +97,21 @@ def shear_axes(x, y, vx, vy, m, rho, kind, noslip, table, counts, period, nf, ra
         set_axis(theta, a, c2, s2, eps2, use_prev, angle0, max_turn)
 
 
+@nb.njit(cache=True, parallel=True)
+def slip_tensors(x, y, vx, vy, m, rho, kind, noslip, table, counts, period, nf, radius, h,
+                 c2, s2):
+    """(c2, s2)[a]: the doubled-angle form of h^2 L L^T at each fluid particle (its slip
+    direction, strength (sigma_1^2 - sigma_2^2) h^2, a squared speed), L the gradient of (vx, vy)
+    over the disc of ``radius``."""
+    h2 = h * h
+    s = 2.0 / radius
+    for a in nb.prange(nf):
+        l00, l01, l10, l11 = velocity_gradient(a, x, y, vx, vy, m, rho, kind, noslip,
+                                               table, counts, period, s)
+        c2[a] = h2 * (l00 * l00 + l01 * l01 - l10 * l10 - l11 * l11)
+        s2[a] = h2 * 2.0 * (l00 * l10 + l01 * l11)
+
+
 class ShearParams(RestParams):
     # slip lies along the flow in any shear flow (the paper's intent: major axes along the
     # layers that slide); stretch, 45 degrees off it, is there to compare against.

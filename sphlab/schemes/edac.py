@@ -17,9 +17,8 @@ support (``average_pressure``; the paper's reduction of the background-pressure 
 Basa, Quinlan & Lastiwka, IJNMF 60, 2009). alpha = 0.5 is the paper's recommendation: the
 pressure's acoustic noise is damped without smearing the pressure field; sphlab's default is 2,
 which damps a domain's slowest sound waves four times faster (a wave of wavenumber k loses its
-energy at the rate nu_e k^2, so the amplitude of the slowest wave between the parabolic
-channel's walls, 38 spacings apart, e-folds in about 115 time units, against 460 at 0.5), and
-which the inviscid parabolic channel needs (below).
+energy at the rate nu_e k^2), and which the inviscid parabolic channel needs (below; measured:
+docs/decisions.md, "EDAC's damping alpha").
 
 Integration: p is updated in the drift, like a position, from the half-kicked velocities at
 the midpoint positions x^n + dt/2 v~ (as wcsph's continuity density), which keeps the acoustic
@@ -46,40 +45,31 @@ predictor term supplies the vortex's acceleration (g = a).
 
 Where the wall flow's viscosity goes (issue 25; the paper's p_b = rho0 c^2, kept). A momentum
 budget of the Rayleigh flow, plane by plane (the viscous term, the pressure, the advective
-correction, particles crossing the planes; t = 25-250, dt = 0.02): the viscous term delivers
-0.955 nu of the shear stress and the advective correction takes 0.012 nu out (pressure
-+0.0005, no particle crosses a plane), 0.944 in all (the flux estimator: 0.947), while the
-operator's quadratic moment reads 0.988 in the layer. The layer's rows, pushed by p_b,
-rearrange (their summation density falls to 0.977-0.99), the operator's flux moment on them
-(the pass applied to u = y, through each plane) falls to 0.965-0.977, and the particles'
-velocities correlate with that arrangement. The background pressure sets it: at 0.25 rho0 c^2
-every term agrees (t = 25-125: viscous 0.989, correction -0.0007, flux moment 0.988 =
-quadratic moment 0.988; to t = 250 nu_flux 0.984 against operator_moment 0.989), at 0.5
-0.974 against 0.986 (within 1.5 %), Taylor-Green 0.997 / 0.990 / 0.987 of the exact decay at
-0.25 / 0.5 / 1 (operator_moment 0.972 / 0.977 / 0.979), the uniform channel exact at all
-three; but the parabolic channel's mean density error runs away at 0.5 (0.1 at t = 762) and
-0.25 (t = 242), where rho0 c^2 reaches t = 2400 (below). So the default stays rho0 c^2.
+correction, particles crossing the planes), puts the flux estimator's shortfall against
+operator_moment in the layer's bulk: the layer's rows, pushed by p_b, rearrange, the operator's
+flux moment on them (the pass applied to u = y, through each plane) falls below its quadratic
+moment, which operator_moment cannot see, and the particles' velocities correlate with that
+arrangement. A smaller p_b closes the gap but lets the parabolic channel's mean density error
+run away, so the default stays rho0 c^2 (measured: docs/decisions.md, "edac's background
+pressure in wall-bounded shear").
 
 Known limit (docs/results.md): the pressure answers div v, not the density, so nothing but the
 background pressure holds the particle distribution (and its push is the SPH form of a
 uniform pressure's gradient, zero in the continuum: it evens particle-scale disorder, not
 density variations over many spacings); the summation density's error drifts
-slowly where the flow is long and unforced (annulus: 0.009 at t = 0, 0.022 at t = 1000; the
-parabolic channel: 0.004 -> 0.05 by t = 1700, back to 0.04 at 2400, while its mean velocity
-falls 8 %). The paper's scenes ran unstable at sphlab 0.5.0 (channels, annulus) because of
-Adami et al.'s conservative stress term at slip walls, not of the pressure (transport.py,
-"stress"); the parabolic channel at 0.6.0 with alpha = 0.5 at t = 615, its fluid drifting
-towards one wall (a mean wall-normal velocity of -2.4e-3 U over t = 300-450, the upper eighth
-of the channel losing a quarter of its particles), which alpha >= 1 removes.
+slowly where the flow is long and unforced (the annulus, the parabolic channel). The paper's
+scenes ran unstable because of Adami et al.'s conservative stress term at slip walls, not of
+the pressure (transport.py, "stress"); at the paper's alpha = 0.5 the parabolic channel ends
+unstable, its fluid drifting towards one wall, which alpha >= 1 removes (docs/decisions.md,
+"EDAC's damping alpha").
 
 ``divergence: transport`` puts v~ into the pressure equation's div instead: the summation
 density changes at exactly sum_b m_b v~_ab . grad W (the particles move with v~), so the
 pressure then tracks c^2 (rho - rho(0)) (tested) and restores the density the push moves. In
-the uniform channel (p_b 0.25 rho0 c^2, t = 500) it keeps the eighths' particle counts at 93-97 of 95
-(89-100 with v) and the mean density error at 0.009-0.012 (0.004 -> 0.020 with v), at the cost
-of profile noise 0.0075 U where the paper's form keeps the plug flow exact; in the parabolic
-channel (p_b 0.5 rho0 c^2) it is worse, not better (a particle through a wall at t = 180,
-density error 0.076). Not the default: an experiment, and the test of the mechanism.
+the uniform channel it keeps the particle counts and the density more even, at the cost of
+profile noise where the paper's form keeps the plug flow exact; in the parabolic channel it is
+worse, not better (measured: docs/decisions.md, issue 25's row). Not the default: an
+experiment, and the test of the mechanism.
 """
 
 from __future__ import annotations

@@ -62,8 +62,8 @@ ISPH, 0.01-0.1) is there to hold down the density drift that the divergence-free
 see. The relaxation at rest before t = 0 uses the density-invariant source alone (weight
 ``relax_source``, 1: Shao & Lo's full step; velocities zeroed each step) with the difference
 gradient: it moves the jittered lattice to a uniform density, as density homogenisation's
-relaxation does (its pressures, -3 rho0 U^2 for a 3 % density error at dt = 0.1, would put
-the symmetric gradient in tension: the annulus ran away within three steps).
+relaxation does (its pressures, large and negative where the jittered lattice is dilute, would
+put the symmetric gradient in tension; measured: docs/decisions.md, "relaxation before t = 0").
 
 Walls. The wall particles are unknowns of the PPE too, rows like the fluid's with their own
 summation density and their own divergence (fluid v* and the walls' velocities), as in
@@ -97,10 +97,9 @@ semi-definite; Jacobi (the inverse diagonal) because K changes every step and Ja
 nothing to build (an incomplete factorisation or an algebraic-multigrid hierarchy would be
 rebuilt every step; pyamg would be a new dependency); warm-started from the last pressure,
 which saves little here, since the pressure's particle-scale noise changes from step to step
-(measured: 56-72 iterations per solve at 1100-2500 unknowns, 162 at 3700, 5-21 ms; about 60 %
-of the loop time). A solve that does not reach
-``tolerance`` (the relative residual |K p - b| / |b|) within ``max_iterations`` ends the run as
-'unstable' with the residual in the reason, never as a crash.
+(the iterations and the solve's share of the loop: docs/decisions.md, "the solver"). A solve
+that does not reach ``tolerance`` (the relative residual |K p - b| / |b|) within
+``max_iterations`` ends the run as 'unstable' with the residual in the reason, never as a crash.
 
 Stability bounds (refused at validation as a UserError naming scheme.dt): a projection scheme
 has no sound speed, so the CFL bound is the particle speed's, dt <= 0.25 h / U (Cummins &

@@ -29,17 +29,16 @@ U div(rho (v~ - v)) / rho wherever the background pressure moves particles). ``a
 zero for a uniform v on any particle arrangement; ``conservative`` (tvf's default) is Adami's
 pair form above (antisymmetric: linear momentum conserved to round-off, which the advective
 form is not).
-Measured (docs/results.md, docs/decisions.md): next to a slip wall the background pressure's
-normal push on the first fluid layer does not average out, and Adami's second part turns it
-into a shear stress rho U (v~ - v)_n that brakes the first layer (du = -0.13 U by t = 100 in
-the uniform channel, edac): the disturbance energy is fed by the stress term within three
-spacings of the walls, and the paper's channels and annulus went unstable (edac at t = 122,
-461 and 79, tvf at t = 150); with the advective form a uniform flow between slip walls stays
-exactly uniform, and the Taylor-Green vortex decays as before. Its own near-wall defect: the
-same persistent (v~ - v)_n times the shear du/dn of a sheared flow at the wall (the one-sided
-gradient) is a drag, which costs tvf's parabolic channel 22 % of its mean velocity by t = 2400
-(so tvf keeps Adami's form) and edac's 8 % by t = 2400 (with its damping alpha = 2; at the
-paper's 0.5 it ends unstable at t = 615: sphlab/schemes/edac.py).
+Why (measured: docs/decisions.md, "the transport correction in the momentum equation";
+docs/results.md): next to a slip wall the background pressure's normal push on the first fluid
+layer does not average out, and Adami's second part turns it into a shear stress
+rho U (v~ - v)_n that brakes the first layer: the stress term feeds the disturbance energy next
+to the walls, and the paper's channels and annulus went unstable (edac; tvf's uniform channel);
+with the advective form a uniform flow between slip walls stays exactly uniform, and the
+Taylor-Green vortex decays as before. Its own near-wall defect: the same persistent (v~ - v)_n
+times the shear du/dn of a sheared flow at the wall (the one-sided gradient) is a drag on the
+parabolic channel's mean velocity, tvf's larger than edac's (so tvf keeps Adami's form; edac's
+channel also needs its damping alpha: sphlab/schemes/edac.py).
 
 The pressure p is each scheme's: tvf's equation of state of the summation density, edac's own
 evolution equation (sphlab/schemes/tvf.py, sphlab/schemes/edac.py). b vanishes on a uniform

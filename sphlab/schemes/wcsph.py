@@ -25,8 +25,8 @@ says; a no-slip wall's particles carry the wall model's viscous velocities (ghos
 wall's); every fluid-wall gradient passes through the wall model's ``project``. The
 continuity pass here projects its fluid-wall gradients too, so that a wall's push and the
 compression it causes use the same gradient, and a flow sliding along normal-only walls is not
-compressed by the wall particles' corrugation (tests/test_wcsph.py: the density of a plug flow
-stays at its rest level, 3e-4, where unprojected continuity gives 2e-3).
+compressed by the wall particles' corrugation (tests/test_wcsph.py; measured:
+docs/decisions.md, "wcsph's continuity density at walls").
 
 Time integration, kick-drift-kick (velocity Verlet), one force evaluation per step:
 

@@ -1,0 +1,58 @@
+# Orientation in a moving frame, and adaptive's two modes on flows that set none of its
+# parameters (issue 25, "What to build" 7). adaptive's defaults were chosen on the parabolic
+# channel, the annulus and the Rayleigh flow (studies/flow_agnostic.yaml); here it runs on the
+# Taylor-Green vortex, at rest and in a frame moving at U (scene.frame_velocity 0 and 1), and
+# on the stopped plate of examples/sphlab-plate (install it first: pip install -e
+# examples/sphlab-plate), with its axes from the smoothed velocity (follow: velocity, the
+# default) and from its gradient (follow: gradient), beside the fixed axis and `shear`.
+#
+#   sphlab study studies/orientation_frames.yaml --out results/orientation_frames
+#
+# 14 runs, seed 0, density homogenisation at its shipped settings.
+name: orientation_frames
+description: >
+  Elliptic-kernel orientation strategies on the Taylor-Green vortex in a frame at rest and in
+  one moving at U, and on the stopped plate: nu_eff / nu in the frame of the flow, for
+  adaptive's velocity and gradient axes beside the fixed axis and shear.
+
+set:
+  run.snapshots: 0
+  run.figures: false
+
+cases:
+  # configs/taylor_green.yaml (L = 50, nu = 0.5, Re 100, dt = 0.1) with flow_agnostic's
+  # elliptic kernel f = 0.4 at h = dx, to t = 150 (three turnovers; the decay fit from L/U on)
+  - name: taylor_green_f04
+    base: configs/taylor_green.yaml
+    set:
+      kernel: {name: elliptic, f: 0.4}
+      run.t_end: 150
+    grid:
+      scene.frame_velocity: [0.0, 1.0]
+      orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},
+                    {name: shear}]
+  # the stopped plate of examples/sphlab-plate/studies/stopped_plate.yaml, with the elliptic
+  # kernel at the Rayleigh flow's best setting (f = 0.6, h = 1.3; length 10: the 8 of that
+  # study is under the periodic length the elliptic support needs)
+  - name: stopped_plate_f06_h13
+    base:
+      scene: {name: stopped_plate, length: 10.0, height: 30.0, t_stop: 50.0, fit_from: 20.0}
+      scheme: {name: density_homogenization, dt: 0.25, iterations: 4, bound_fraction: 0.22}
+      kernel: {name: elliptic, f: 0.6, h: 1.3}
+      viscosity: {name: morris, nu: 0.15}
+      run: {t_end: 100.0, sample_every: 10.0}
+    grid:
+      orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},
+                    {name: shear}]
+  # the Rayleigh flow at the same kernel: the gradient mode where the defaults were set
+  - name: rayleigh_f06_h13
+    base: configs/rayleigh_elliptic.yaml
+    set:
+      kernel.h: 1.3
+    grid:
+      orientation: [{name: adaptive}, {name: adaptive, follow: gradient}]
+
+metrics: [nu_eff_ratio, nu_flux_ratio, nu_delta_ratio, amplitude_intercept, fit_rms,
+          noise_final, loop_time_s]
+figures:
+  stability_map: {x: case, y: orientation.name}
