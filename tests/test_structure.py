@@ -10,10 +10,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 
 PACKAGE = Path(__file__).resolve().parents[1] / "sphlab"
 TEMPLATES = {"sphlab.schemes.passes", "sphlab.schemes.isph_loops",
-             "sphlab.schemes.transport_loops"}  # read as text by sphlab.specialize, never imported
+             "sphlab.schemes.transport_loops", "sphlab.schemes.prelude"}  # read as text by sphlab.specialize, never imported
 
 
 def _module_name(path: Path) -> str:
@@ -142,10 +144,18 @@ def test_every_module_imports_on_its_own():
     assert proc.stdout.strip() == "FAILED"
 
 
-def test_the_loop_template_refuses_to_be_imported():
-    proc = subprocess.run([sys.executable, "-c", "import sphlab.schemes.passes"],
+@pytest.mark.parametrize("module", sorted(TEMPLATES))
+def test_the_loop_templates_refuse_to_be_imported(module):
+    proc = subprocess.run([sys.executable, "-c", f"import {module}"],
                           capture_output=True, text=True, timeout=120)
-    assert proc.returncode != 0 and "template" in proc.stderr
+    assert proc.returncode != 0 and "ImportError" in proc.stderr and "template" in proc.stderr
+
+
+def test_one_pair_geometry_in_the_package():
+    # the templates share the prelude's; a copy in a template would drift from it
+    defs = [path for path in PACKAGE.rglob("*.py")
+            if "def pair_geometry(" in path.read_text()]
+    assert [p.name for p in defs] == ["prelude.py"], defs
 
 
 MAX_LINES = 60

@@ -3,11 +3,10 @@ imported itself, bound by :func:`sphlab.specialize.passes_for` like the engine's
 
 Every loop gathers per row of the neighbour table (a row writes only its own outputs), so the
 ``prange`` loops never race and give the same bits with any thread count (docs/determinism.md).
-The pair geometry (minimum image, the symmetrised kernel gradient of the run's kernel) is the
-engine's: ``pair_geometry`` below is a copy of the one in sphlab/schemes/passes.py, over the
-same bound ``dshape`` and ``sym_grad``. Fluid-wall gradients go through the wall model's
-``project`` with the wall's normal at the fluid particle (``wall_normal``), as in the engine's
-pressure and continuity passes.
+The pair geometry (minimum image, the symmetrised kernel gradient of the run's kernel) and the
+fluid-wall term (the wall model's ``project`` with the wall's normal at the fluid particle)
+are the engine's: ``pair_geometry`` and ``wall_term`` of sphlab/schemes/prelude.py, spliced in
+after the bindings.
 """
 
 from __future__ import annotations
@@ -15,29 +14,14 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from sphlab.space import displacement
-from sphlab.walls.surface import wall_normal
-
 if __name__ == "sphlab.schemes.isph_loops":
     raise ImportError("sphlab/schemes/isph_loops.py is a template of loops with no plugins "
                       "bound; get the loops from sphlab.specialize.passes_for()")
 
-# As the engine's passes: reassociation only, so that the sums vectorise and a cold and a warm
-# compile cache give the same bits.
-FAST = {"reassoc"}
 
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
 # --- end of plugin bindings
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def pair_geometry(kern, a, b, x, y, period):
-    """r_ab under the minimum image and grad_a W_ab (antisymmetric in a, b): (rx, ry, gx, gy)."""
-    iso, sdet, g00, g01, g10, g11 = kern
-    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-    gx, gy = sym_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
-                      g00[b], g01[b], g10[b], g11[b])
-    return rx, ry, gx, gy
+# (then sphlab/schemes/prelude.py: FAST, pair_w, pair_geometry, wall_term)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -78,23 +62,22 @@ def divergence(kern, rows, x, y, period, props, vx, vy, rho, nf, n, wprm, div):
     wall-wall terms are plain (walls move rigidly: zero, or the plate's shear with the lid).
     """
     table, counts, first = rows
-    m, nx, ny, curv = props[0], props[1], props[2], props[5]
+    m = props[0]
     for a in nb.prange(n):
         s = 0.0
         wall_a = a >= nf
         for k in range(first[a]):  # fluid neighbours: projected with a's normal if a is a wall
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            nax, nay = wall_normal(nx, ny, curv, a, -rx, -ry)  # at b's foot on a's wall
-            px, py = project(gx, gy, nax, nay, wprm)
+            # a is the wall particle here: the normal at b's foot on a's wall
+            px, py = wall_term(props, a, -rx, -ry, gx, gy, wprm)
             gx = px if wall_a else gx
             gy = py if wall_a else gy
             s += m[b] * ((vx[b] - vx[a]) * gx + (vy[b] - vy[a]) * gy)
         for k in range(first[a], counts[a]):  # wall neighbours: with b's normal if a is fluid
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            px, py = project(gx, gy, nbx, nby, wprm)
+            px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
             gx = gx if wall_a else px
             gy = gy if wall_a else py
             s += m[b] * ((vx[b] - vx[a]) * gx + (vy[b] - vy[a]) * gy)
@@ -115,7 +98,7 @@ def shifting_terms(kern, rows, x, y, period, props, vx, vy, rho, rho0, nf, wprm,
     slip walls' particles count in grad C only.
     """
     table, counts, first = rows
-    m, nx, ny, noslip, curv = props[0], props[1], props[2], props[4], props[5]
+    m, noslip = props[0], props[4]
     for a in nb.prange(nf):
         cx = 0.0
         cy = 0.0
@@ -126,8 +109,7 @@ def shifting_terms(kern, rows, x, y, period, props, vx, vy, rho, rho0, nf, wprm,
         for k in range(counts[a]):
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            px, py = project(gx, gy, nbx, nby, wprm)
+            px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
             wall = k >= first[a]  # the row lists its fluid neighbours first
             gx = px if wall else gx
             gy = py if wall else gy
@@ -188,7 +170,7 @@ def difference_gradient(kern, rows, x, y, period, props, pr, rho, nf, wprm, outx
     their gradient through the wall model's ``project``.
     """
     table, counts, first = rows
-    m, nx, ny, curv = props[0], props[1], props[2], props[5]
+    m = props[0]
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
@@ -202,8 +184,7 @@ def difference_gradient(kern, rows, x, y, period, props, pr, rho, nf, wprm, outx
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             f = m[b] / rho[b] * (pr[b] - pr[a])
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            wx, wy = project(f * gx, f * gy, nbx, nby, wprm)
+            wx, wy = wall_term(props, b, rx, ry, f * gx, f * gy, wprm)
             sx += wx
             sy += wy
         outx[a] = -sx / rho[a]

@@ -43,39 +43,15 @@ import numpy as np
 
 from sphlab.particles import velocity_partner_rho
 from sphlab.space import displacement
-from sphlab.walls.surface import wall_normal
 
 if __name__ == "sphlab.schemes.passes":
     raise ImportError("sphlab/schemes/passes.py is the template of the engine's loops, with no "
                       "plugins bound; get the loops from sphlab.specialize.engine_passes()")
 
-# Reassociation in the pair sums, so that they vectorise (not "fast" NaN/inf handling, which the
-# stability monitor relies on). No "contract" (fused multiply-add): with numba 0.68 a parallel
-# loop's FMA fusion differs between the freshly compiled code and the same code loaded from the
-# disk cache, so a run's bits depended on whether the cache was warm (tests/test_determinism.py).
-FAST = {"reassoc"}
 
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
 # --- end of plugin bindings
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def pair_w(kern, a, b, rx, ry):
-    """W_ab, symmetrised as the kernel's ``pair`` parameter says (``sym_w``)."""
-    iso, sdet, g00, g01, g10, g11 = kern
-    return sym_w(shape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
-                 g00[b], g01[b], g10[b], g11[b])
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def pair_geometry(kern, a, b, x, y, period):
-    """r_ab = r_a - r_b under the minimum image, and grad_a W_ab (antisymmetric in a, b for
-    either symmetrisation, ``sym_grad``): (rx, ry, gx, gy)."""
-    iso, sdet, g00, g01, g10, g11 = kern
-    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-    gx, gy = sym_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
-                      g00[b], g01[b], g10[b], g11[b])
-    return rx, ry, gx, gy
+# (then sphlab/schemes/prelude.py: FAST, pair_w, pair_geometry, wall_term)
 
 
 @nb.njit(cache=True, fastmath=FAST)
@@ -123,7 +99,7 @@ def stored_pressure_pass(rows, x, y, period, props, pt, nf, c, wall_own, wprm, p
     """:func:`pressure_pass` from the gradients :func:`density_gradient_pass` stored (the
     positions for the wall normals only)."""
     table, counts, first = rows
-    m, nx, ny, curv = props[0], props[1], props[2], props[5]
+    m = props[0]
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
@@ -135,8 +111,7 @@ def stored_pressure_pass(rows, x, y, period, props, pt, nf, c, wall_own, wprm, p
             b = table[a, k]
             f = m[b] * (pt[a] + (pt[b] if wall_own else pt[a]))
             rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            wx, wy = project(f * pgx[a, k], f * pgy[a, k], nbx, nby, wprm)
+            wx, wy = wall_term(props, b, rx, ry, f * pgx[a, k], f * pgy[a, k], wprm)
             sx += wx
             sy += wy
         outx[a] = -c * sx
@@ -212,10 +187,10 @@ def pressure_pass(kern, rows, x, y, period, props, pt, nf, c, wall_own, wprm, ou
     push from dense to sparse (grad_a W_ab points from a towards b); with pt = P / rho^2 and
     c = 1 it is the WCSPH pressure acceleration. Fluid-wall terms take the wall particle's own
     pt_b (``wall_own``; pt must then hold the walls' values too) or the mirror pt_b = pt_a, and
-    pass through the wall model's ``project`` with the wall's normal at a (``wall_normal``).
+    pass through the wall model's ``project`` with the wall's normal at a (``wall_term``).
     """
     table, counts, first = rows
-    m, nx, ny, curv = props[0], props[1], props[2], props[5]
+    m = props[0]
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
@@ -229,8 +204,7 @@ def pressure_pass(kern, rows, x, y, period, props, pt, nf, c, wall_own, wprm, ou
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             f = m[b] * (pt[a] + (pt[b] if wall_own else pt[a]))
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            wx, wy = project(f * gx, f * gy, nbx, nby, wprm)
+            wx, wy = wall_term(props, b, rx, ry, f * gx, f * gy, wprm)
             sx += wx
             sy += wy
         outx[a] = -c * sx
@@ -246,7 +220,7 @@ def continuity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, dhc, eta2,
     density equals rho_a.
     """
     table, counts, first = rows
-    m, nx, ny, curv = props[0], props[1], props[2], props[5]
+    m = props[0]
     for a in nb.prange(nf):
         s = 0.0
         d = 0.0
@@ -260,8 +234,7 @@ def continuity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, dhc, eta2,
         for k in range(first[a], counts[a]):
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            px, py = project(gx, gy, nbx, nby, wprm)
+            px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
             s += m[b] * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py)
         drho[a] = s + dhc * d
 

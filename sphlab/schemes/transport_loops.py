@@ -21,36 +21,15 @@ import numba as nb
 import numpy as np
 
 from sphlab.space import displacement
-from sphlab.walls.surface import wall_normal
 
 if __name__ == "sphlab.schemes.transport_loops":
     raise ImportError("sphlab/schemes/transport_loops.py is a template with no plugins bound; "
                       "get its loops from sphlab.schemes.transport.transport_loops()")
 
-# As in the engine's loops: reassociation only, so that the sums vectorise and a cold and a
-# warm compile cache give the same bits (docs/determinism.md).
-FAST = {"reassoc"}
 
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
 # --- end of plugin bindings
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def pair_w(kern, a, b, rx, ry):
-    """W_ab, symmetrised as the kernel's ``pair`` parameter says (``sym_w``)."""
-    iso, sdet, g00, g01, g10, g11 = kern
-    return sym_w(shape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
-                 g00[b], g01[b], g10[b], g11[b])
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def pair_geometry(kern, a, b, x, y, period):
-    """(rx, ry, grad_a W_ab): the engine's pair geometry (antisymmetric in a, b)."""
-    iso, sdet, g00, g01, g10, g11 = kern
-    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-    gx, gy = sym_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
-                      g00[b], g01[b], g10[b], g11[b])
-    return rx, ry, gx, gy
+# (then sphlab/schemes/prelude.py: FAST, pair_w, pair_geometry, wall_term)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
@@ -79,7 +58,7 @@ def momentum_pass(kern, rows, x, y, period, props, rho, pr, pavg, vel, nf, wall_
     uniform v on any arrangement (sphlab/schemes/transport.py, "stress").
     """
     table, counts, first = rows
-    m, nx, ny, curv = props[0], props[1], props[2], props[5]
+    m = props[0]
     vx, vy, tvx, tvy = vel
     for a in nb.prange(nf):
         ra = rho[a]
@@ -114,8 +93,8 @@ def momentum_pass(kern, rows, x, y, period, props, rho, pr, pavg, vel, nf, wall_
             vb = m[b] / rb
             w = va * va + vb * vb
             pab = (rb * pr[a] + ra * (pr[b] if wall_own else pr[a])) / (ra + rb) - pavg[a]
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            fx, fy = project(-w * pab * gx, -w * pab * gy, nbx, nby, wprm)
+            c = -w * pab
+            fx, fy = wall_term(props, b, rx, ry, c * gx, c * gy, wprm)
             sx += fx
             sy += fy
         ax[a] = sx / m[a] + qx
@@ -128,7 +107,7 @@ def background_pass(kern, rows, x, y, period, props, rho, nf, pb, wall_own, wprm
     & Adams 2013, Eq. 13): b_a = -(p_b / m_a) sum_b (V_a^2 + V_b^2) grad W, over fluid and wall
     neighbours; zero on a uniform lattice, it pushes particles from crowded to sparse places."""
     table, counts, first = rows
-    m, nx, ny, curv = props[0], props[1], props[2], props[5]
+    m = props[0]
     for a in nb.prange(nf):
         va = m[a] / rho[a]
         sx = 0.0
@@ -145,8 +124,7 @@ def background_pass(kern, rows, x, y, period, props, rho, nf, pb, wall_own, wprm
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             vb = m[b] / (rho[b] if wall_own else rho[a])
             w = va * va + vb * vb
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            fx, fy = project(w * gx, w * gy, nbx, nby, wprm)
+            fx, fy = wall_term(props, b, rx, ry, w * gx, w * gy, wprm)
             sx += fx
             sy += fy
         bx[a] = -pb * sx / m[a]
@@ -167,7 +145,7 @@ def edac_pressure_pass(kern, rows, x, y, period, props, rho, pr, vx, vy, nf, coe
     own (extrapolated from the fluid, :func:`wall_pressure_pass`) or the mirror p_a.
     """
     table, counts, first = rows
-    m, nx, ny, curv = props[0], props[1], props[2], props[5]
+    m = props[0]
     c2, nu_e, eps = coef
     for a in nb.prange(nf):
         ra = rho[a]
@@ -186,8 +164,7 @@ def edac_pressure_pass(kern, rows, x, y, period, props, rho, pr, vx, vy, nf, coe
         for k in range(first[a], counts[a]):
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            nbx, nby = wall_normal(nx, ny, curv, b, rx, ry)
-            px, py = project(gx, gy, nbx, nby, wprm)
+            px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
             rb = rho[b] if wall_own else ra
             vb = m[b] / rb
             s += vb * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py)

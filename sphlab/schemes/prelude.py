@@ -1,0 +1,51 @@
+"""The pair geometry every template of loops shares: spliced by :func:`sphlab.specialize.passes_for`
+into each specialised copy, right after its plugin bindings, and never imported itself.
+
+A template (sphlab's ``passes.py``, ``transport_loops.py``, ``isph_loops.py``, or another
+package's) then finds, beside the bound plugin functions, ``FAST`` (the loops' fastmath flags),
+``pair_w`` (the symmetrised W_ab), ``pair_geometry`` (r_ab under the minimum image and the
+symmetrised grad_a W_ab, antisymmetric in a, b) and ``wall_term`` (a fluid-wall pair term
+through the wall model's ``project``), written once here.
+"""
+
+if __name__ == "sphlab.schemes.prelude":
+    raise ImportError("sphlab/schemes/prelude.py is spliced into the templates of loops by "
+                      "sphlab.specialize.passes_for, never imported")
+
+# --- prelude: sphlab.specialize copies the lines below into every specialised template
+from sphlab.space import displacement  # noqa: E402
+from sphlab.walls.surface import wall_normal  # noqa: E402
+
+# Reassociation in the pair sums, so that they vectorise (not "fast" NaN/inf handling, which the
+# stability monitor relies on). No "contract" (fused multiply-add): with numba 0.68 a parallel
+# loop's FMA fusion differs between the freshly compiled code and the same code loaded from the
+# disk cache, so a run's bits depended on whether the cache was warm (tests/test_determinism.py).
+FAST = {"reassoc"}
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def pair_w(kern, a, b, rx, ry):
+    """W_ab, symmetrised as the kernel's ``pair`` parameter says (``sym_w``)."""
+    iso, sdet, g00, g01, g10, g11 = kern
+    return sym_w(shape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+                 g00[b], g01[b], g10[b], g11[b])
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def pair_geometry(kern, a, b, x, y, period):
+    """r_ab = r_a - r_b under the minimum image, and grad_a W_ab (antisymmetric in a, b for
+    either symmetrisation, ``sym_grad``): (rx, ry, gx, gy)."""
+    iso, sdet, g00, g01, g10, g11 = kern
+    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
+    gx, gy = sym_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+                      g00[b], g01[b], g10[b], g11[b])
+    return rx, ry, gx, gy
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def wall_term(props, w, rx, ry, fx, fy, wprm):
+    """A fluid-wall pair term (fx, fy) through the wall model's ``project``, with the normal of
+    wall particle w's wall at the fluid particle, r = (rx, ry) from w
+    (:func:`sphlab.walls.surface.wall_normal`: w's own normal on a flat wall)."""
+    nx, ny = wall_normal(props[1], props[2], props[5], w, rx, ry)
+    return project(fx, fy, nx, ny, wprm)
