@@ -130,9 +130,9 @@ class _Plan:
     snap_steps: set
 
 
-def _plan(cfg, scene, dt) -> _Plan:
-    t_end = cfg.run.t_end or scene.default_t_end
-    every = cfg.run.sample_every or scene.default_sample_every
+def _plan(cfg, plugins, dt) -> _Plan:
+    t_end, every = plugins["scene"].duration(plugins)
+    t_end, every = cfg.run.t_end or t_end, cfg.run.sample_every or every
     n = max(int(round(t_end / dt)), 1)
     k = cfg.run.snapshots
     return _Plan(n, max(int(round(every / dt)), 1),
@@ -148,7 +148,7 @@ def simulate(cfg, progress=None, plugins: dict | None = None) -> RunResult:
     # here, in what may be a worker sharing its memory with other runs, without them
     plugins = plugins if plugins is not None else assemble(cfg, sizes=False)
     scheme, scene = plugins["scheme"], plugins["scene"]
-    plan = _plan(cfg, scene, scheme.dt)
+    plan = _plan(cfg, plugins, scheme.dt)
     res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__},
                     probes=diagnostics())
     st, clock = None, _Clock()

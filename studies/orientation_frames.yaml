@@ -21,11 +21,14 @@ set:
 
 cases:
   # configs/taylor_green.yaml (L = 50, nu = 0.5, Re 100, dt = 0.1) with flow_agnostic's
-  # elliptic kernel f = 0.4 at h = dx, to t = 150 (three turnovers; the decay fit from L/U on)
+  # elliptic kernel f = 0.4 at h = dx, to t = 150 (three turnovers; the decay fit from L/U on),
+  # and the transformed viscosity: Morris's operator with an elliptic kernel is anisotropic,
+  # its zero (operator_moment) then depends on the axes, and a comparison of axes would read it
   - name: taylor_green_f04
     base: configs/taylor_green.yaml
     set:
       kernel: {name: elliptic, f: 0.4}
+      viscosity: {name: transformed, nu: 0.5}
       run.t_end: 150
     grid:
       scene.frame_velocity: [0.0, 1.0]
@@ -39,7 +42,7 @@ cases:
       scene: {name: stopped_plate, length: 10.0, height: 30.0, t_stop: 50.0, fit_from: 20.0}
       scheme: {name: density_homogenization, dt: 0.25, iterations: 4, bound_fraction: 0.22}
       kernel: {name: elliptic, f: 0.6, h: 1.3}
-      viscosity: {name: morris, nu: 0.15}
+      viscosity: {name: transformed, nu: 0.15}
       run: {t_end: 100.0, sample_every: 10.0}
     grid:
       orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},

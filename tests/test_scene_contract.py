@@ -84,6 +84,27 @@ def test_a_scene_bound_applies_unless_the_config_sets_its_own():
     assert m["seen_nf"] == m["n_particles"]
 
 
+class _DiffusionTimed(Rayleigh):
+    """Runs for a diffusion time: t_end = 0.5 / nu, a sample every 0.25 / nu."""
+
+    def duration(self, plugins):
+        nu = plugins["viscosity"].nu
+        return 0.5 / nu, 0.25 / nu
+
+
+def test_a_scene_sets_its_duration_from_nu_unless_the_config_does():
+    untimed = [o for o in SMALL if not o.startswith(("run.t_end", "run.sample_every"))]
+    untimed += ["run.t_end=null", "run.monitor.max_noise=1.0"]  # the config's 250 left out
+    for extra, t_end, samples in (([], 1.0, 3), (["run.t_end=0.5"], 0.5, 2)):
+        cfg = load_config("configs/rayleigh.yaml", [*untimed, "viscosity.nu=0.5", *extra])
+        plugins = assemble(cfg)
+        plugins["scene"] = _DiffusionTimed(plugins["scene"].params)
+        res = simulate(cfg, plugins=plugins)
+        assert res.metrics["status"] == "ok", res.metrics["status_reason"]
+        assert res.metrics["t_end"] == pytest.approx(t_end), extra
+        assert [round(s[0], 9) for s in res.samples] == [0.5 * i for i in range(samples)], extra
+
+
 @pytest.mark.parametrize("h, dx, ok", [(1.0, 1.0, True), (1.3, 0.5, True), (0.2, 1.0, False),
                                        (5.0, 1.0, False), (0.2, 0.5, False)])
 def test_kernel_h_is_a_length_checked_against_the_spacing(h, dx, ok):

@@ -112,6 +112,12 @@ class Scene(Plugin):
     # measures in the moving frame); a scene that does not refuses a non-zero value.
     boostable: ClassVar[bool] = False
 
+    def duration(self, plugins: dict) -> tuple[float, float]:
+        """(t_end, sample_every) of a run whose config leaves them out, from the run's plugins
+        (``plugins["viscosity"].nu``: a diffusion time L^2 / nu, say). Default: the class's
+        ``default_t_end`` and ``default_sample_every``."""
+        return self.default_t_end, self.default_sample_every
+
     def frame(self) -> tuple[float, float]:
         """The velocity (vx, vy) of the frame the flow is set in (``scene.frame_velocity``):
         what the profile, the measures and the stability monitor subtract."""
