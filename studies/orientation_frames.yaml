@@ -8,7 +8,9 @@
 #
 #   sphlab study studies/orientation_frames.yaml --out results/orientation_frames
 #
-# 14 runs, seed 0, density homogenisation at its shipped settings.
+# 18 runs, seed 0, density homogenisation at its shipped settings. A boost of 1e-6 U changes
+# nothing but the round-off: where it moves a result as much as U does, that is the chaos of
+# the run amplifying round-off, not a dependence on the frame.
 name: orientation_frames
 description: >
   Elliptic-kernel orientation strategies on the Taylor-Green vortex in a frame at rest and in
@@ -31,7 +33,7 @@ cases:
       viscosity: {name: transformed, nu: 0.5}
       run.t_end: 150
     grid:
-      scene.frame_velocity: [0.0, 1.0]
+      scene.frame_velocity: [0.0, 1.0e-6, 1.0]   # 1e-6: the round-off a boost brings, no boost
       orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},
                     {name: shear}]
   # the stopped plate of examples/sphlab-plate/studies/stopped_plate.yaml, with the elliptic
@@ -55,7 +57,7 @@ cases:
     grid:
       orientation: [{name: adaptive}, {name: adaptive, follow: gradient}]
 
-metrics: [nu_eff_ratio, nu_flux_ratio, nu_delta_ratio, amplitude_intercept, fit_rms,
-          noise_final, loop_time_s]
-figures:
-  stability_map: {x: case, y: orientation.name}
+metrics: [nu_eff_ratio, operator_moment, nu_scheme_excess, nu_flux_ratio, nu_delta_ratio,
+          amplitude_intercept, fit_rms, noise_final, loop_time_s]
+# every run ends ok, so a stability map would say nothing: the report's tables are the result
+figures: {}

@@ -269,6 +269,8 @@ class Store:
         for family, section in config.items():
             if isinstance(section, dict) and "name" in section:
                 row[f"{family}.name"] = section["name"]
+        if lookup(config, "kernel.f") is not None:  # the f tables' axis, swept or set
+            row["kernel.f"] = lookup(config, "kernel.f")
         for key in swept:
             value = lookup(config, key)
             if isinstance(value, dict):  # a whole section was swept: its leaves are columns

@@ -157,9 +157,13 @@ def resolve(points: list[Point], study_path=None) -> list[Run]:
 
 
 def swept_keys(points: list[Point]) -> list[str]:
+    """Every key a point sets, in order; a whole section swept (``orientation: [{...}]``) also
+    names the leaves its values set (``orientation.follow``), which tell its runs apart."""
     keys: list[str] = []
     for pt in points:
-        keys += [k for k in pt.values if k not in keys]
+        for k, v in pt.values.items():
+            leaves = [f"{k}.{leaf}" for leaf in v] if isinstance(v, dict) else []
+            keys += [key for key in (k, *leaves) if key not in keys]
     return keys
 
 
