@@ -210,3 +210,16 @@ def test_a_whole_section_is_a_sweep_value(tmp_path):
     # the swept section replaces the base's (and the set's) section as a whole
     assert [r.config["kernel"] for r in runs] == [{"h": 1.0, "name": "m4"}, {"h": 1.2, "name": "m4"}]
     assert runs[0].id != runs[1].id
+
+
+def test_a_swept_section_names_the_leaves_its_values_set(tmp_path):
+    # the report tells adaptive's two modes apart by orientation.follow, not by name alone
+    pts = points("""
+        name: t
+        base: configs/rayleigh.yaml
+        grid:
+          scheme.dt: [0.25]
+          orientation: [{name: fixed}, {name: adaptive, follow: gradient}]
+    """, tmp_path)
+    assert sweep.swept_keys(pts) == ["scheme.dt", "orientation", "orientation.name",
+                                     "orientation.follow"]
