@@ -96,7 +96,8 @@ def check(cfg, plugins: dict, size: bool = True) -> tuple[list[str], list[str]]:
     problems = []
     scheme, scene = plugins.get("scheme"), plugins.get("scene")
     dt = getattr(scheme, "dt", None)
-    t_end = cfg.run.t_end or (scene.duration(plugins)[0] if scene is not None else None)
+    duration = getattr(scene, "duration", None)  # any Scene has it; a stand-in may not
+    t_end = cfg.run.t_end or (duration(plugins)[0] if duration else None)
     if dt and t_end:
         if dt > t_end:
             problems.append(f"scheme.dt: {dt:g} is longer than the run (run.t_end = {t_end:g}): "

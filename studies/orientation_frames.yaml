@@ -59,5 +59,6 @@ cases:
 
 metrics: [nu_eff_ratio, operator_moment, nu_scheme_excess, nu_flux_ratio, nu_delta_ratio,
           amplitude_intercept, fit_rms, noise_final, loop_time_s]
-# every run ends ok, so a stability map would say nothing: the report's tables are the result
-figures: {}
+# nu_eff / nu against the boost per strategy (0 and 1e-6 U sit together: the boost's round-off)
+figures:
+  nu_eff_vs_f: {x: scene.frame_velocity, cases: [taylor_green_f04]}

@@ -277,14 +277,16 @@ def nu_eff_vs_f(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
             ax.plot(numeric(b, opts.x, opts.missing_x), np.full(len(b), top), "x",
                     color="k", label="unstable / failed / decoupled")
     xlabel = readable(opts.x)
-    if opts.x not in ("kernel.f",) and opts.missing_x is not None:
+    lacking = opts.x not in ok or ok[opts.x].isna().any()
+    if opts.x not in ("kernel.f",) and opts.missing_x is not None and lacking:
         xlabel += f" (runs without it at {opts.missing_x:g})"
     for ax, _ in panels:
         ax.set_xlabel(xlabel, fontsize=8)
-    ax0.set_ylabel(readable(opts.metric))
+    ylabel = readable(opts.metric, ok["scene.name"].unique() if "scene.name" in ok else ())
+    ax0.set_ylabel(ylabel)
     _key_legend(fig, panels, enc)
     _save(fig, out / "nu_eff_vs_f.png")
-    return [("nu_eff_vs_f.png", f"{readable(opts.metric)} against {readable(opts.x)}; dashed: "
+    return [("nu_eff_vs_f.png", f"{ylabel} against {readable(opts.x)}; dashed: "
                                 "the exact value; error bars: spread over seeds")]
 
 

@@ -97,6 +97,7 @@ READABLE = {
     "scene.height": "channel height (h)",
     "scene.r_out": "outer radius of the annulus (h)",
     "scheme.dt": "time step dt (h / U)",
+    "scene.frame_velocity": "velocity of the frame (U)",
     "scheme.iterations": "corrector iterations N",
     "scheme.bound_fraction": "C / linear stability bound",
     "scheme.correction": "corrector strength C",
@@ -119,7 +120,13 @@ READABLE = {
 }
 
 
-def readable(col: str) -> str:
+def readable(col: str, scenes=()) -> str:
+    """A column's axis label; ``scenes``, the scene names drawn, say which estimator
+    nu_eff_ratio is (the erfc fit of a wall flow, the decay of the Taylor-Green mode)."""
+    if col == "nu_eff_ratio" and set(scenes) == {"taylor_green"}:
+        return "nu_eff / nu (decay rate of the mode)"
+    if col == "nu_eff_ratio" and "taylor_green" in set(scenes):
+        return "nu_eff / nu (erfc fit; Taylor-Green: decay rate)"
     return READABLE.get(col, col)
 
 
