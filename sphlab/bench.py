@@ -1,6 +1,6 @@
 """`sphlab bench`: sphlab's speed, every figure also as a ratio to a tuned C reference.
 
-The cases of issue 6, medians of repeats, one thread unless a case says otherwise:
+The cases of issues 6 and 26, medians of repeats, one thread unless a case says otherwise:
 
 * summation density (Eq. 1, M4 kernel, self term included) on a 2-D square lattice of spacing
   1, jittered by +-0.05, m = 1, open domain, at N = 1e4, 1e5, 1e6 and h/dx = 1.0, 1.3: with a
@@ -19,6 +19,14 @@ The cases of issue 6, medians of repeats, one thread unless a case says otherwis
   (density pass + correction pass with the tentative move and the velocity update, timed as
   the scheme's N iterations in their one compiled call, over N), as C density passes per
   particle;
+* one corrector iteration and one WCSPH step on the workload lattice in its periodic box (no
+  walls; 1e5 and 1e6 particles, h/dx = 1.0, 1.3; the schemes' default parameters, Morris
+  viscosity nu = 0.15, random velocities of std 0.1): the same iteration as the Rayleigh case
+  (from zero velocities, the list kept) and consecutive ``WCSPH.step`` calls (continuity
+  density with delta-SPH, Tait, kick-drift-kick), each repeat beside the same work done by
+  the C references of sphlab/data/step_ref.c on the same particles (``ratio_to_c``), whose
+  velocities are compared with sphlab's (``c_ref_max_rel_diff``), and beside a C density
+  pass (``c_density_passes``; ``c_ref_density_passes`` for the C step's own cost);
 * compile time (a fresh numba cache, in a subprocess) and warm start (cache populated): the
   time from launching the process to the end of the first time step of ``simulate``, and
   the wall time of a one-step ``sphlab run``;
@@ -32,7 +40,8 @@ reference always runs on one thread). The reference is built with numba's floati
 semantics (``C_FLAGS``; ``$CC`` may carry words of its own, ``$CFLAGS`` follow sphlab's) and
 checked to be vectorised: its density pass against a scalar build of the same source on the
 same particles must gain ``VECTOR_GAIN``, else the bench says so and marks every ratio to it
-with ``*``. Each case also records the 1-minute load average:
+with ``*`` (step_ref.c is built with the same flags; its gain over its own scalar build is
+recorded as ``c_ref_vector_gain``). Each case also records the 1-minute load average:
 other processes on the machine make every figure slower, so read them with it.
 """
 
@@ -60,6 +69,7 @@ from .errors import UserError
 # Both inside the package (sphlab/data/), so that `sphlab bench` runs from any install.
 DATA = Path(__file__).resolve().parent / "data"
 C_SOURCE = DATA / "density_ref.c"
+STEP_SOURCE = DATA / "step_ref.c"  # a corrector iteration and a WCSPH step (includes C_SOURCE)
 RAYLEIGH = DATA / "configs" / "rayleigh.yaml"
 # numba's floating-point semantics (LLVM: no FP traps, no errno, no contraction into FMA unless
 # asked), so that the reference is vectorised as the compiled loops can be and computes the same
@@ -82,6 +92,10 @@ COLD, WARM = "cold start to first step", "warm start to first step"
 MEMORY = "peak memory, Rayleigh step"
 ELLIPTIC = ["kernel.name=elliptic", "kernel.f=0.6"]  # the paper's Rayleigh kernel
 TURNING = "elliptic f=0.6 turning axes"
+LATTICE_CORRECTOR = "corrector iteration, periodic lattice"
+LATTICE_WCSPH = "wcsph step, periodic lattice"
+NU = 0.15  # the lattice cases' Morris viscosity (the Rayleigh config's)
+SPEED = 0.1  # and the std of their initial velocities (U = 1)
 
 
 def _repeats(n: int, quick: bool) -> int:
@@ -89,7 +103,7 @@ def _repeats(n: int, quick: bool) -> int:
     if n >= 500_000:
         return 3
     if n >= 50_000:
-        return 7
+        return 3 if quick else 7
     return 11 if quick else 21
 
 
@@ -140,10 +154,10 @@ def _family(cc: list[str]) -> str:
     return "clang" if "clang" in out.lower() else "gcc"
 
 
-def _compile(cc: list[str], flags: list[str], where: Path, name: str):
+def _compile(cc: list[str], flags: list[str], where: Path, name: str, source: Path = C_SOURCE):
     """(the loaded library, the command, '') or (None, the command, why)."""
     lib_path = where / f"{name}.so"
-    cmd = [*cc, *flags, "-shared", "-fPIC", "-o", str(lib_path), str(C_SOURCE), "-lm"]
+    cmd = [*cc, *flags, "-shared", "-fPIC", "-o", str(lib_path), str(source), "-lm"]
     try:
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     except (OSError, subprocess.TimeoutExpired) as exc:
@@ -151,24 +165,58 @@ def _compile(cc: list[str], flags: list[str], where: Path, name: str):
     if done.returncode:
         return None, cmd, (done.stderr.strip().splitlines() or ["(no message)"])[0]
     lib = ctypes.CDLL(str(lib_path))
-    dp = ctypes.POINTER(ctypes.c_double)
-    lib.density_ref.argtypes = [ctypes.c_int64, dp, dp, dp, ctypes.c_double, ctypes.c_int, dp, dp]
-    lib.density_ref.restype = ctypes.c_int
+    dp, i64, i32 = ctypes.POINTER(ctypes.c_double), ctypes.c_int64, ctypes.c_int
+    signatures = {"density_ref": [i64, dp, dp, dp, ctypes.c_double, i32, dp, dp],
+                  "corrector_ref": [i64, dp, dp, dp, dp, dp, dp, dp, i32, i32, dp, dp, dp, dp],
+                  "wcsph_ref": [i64, dp, dp, dp, dp, dp, dp, dp, i32, dp, dp, dp, dp, dp, dp]}
+    for fn, args in signatures.items():
+        if hasattr(lib, fn):  # step_ref.c's library holds all three, density_ref.c's one
+            getattr(lib, fn).argtypes, getattr(lib, fn).restype = args, i32
     return lib, cmd, ""
+
+
+def _ptr(a):
+    return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
 
 class CReference:
     """sphlab/data/density_ref.c, compiled into a temporary directory and called with ctypes,
-    beside a scalar build of the same source for the self-check (:meth:`check_vectorised`)."""
+    beside a scalar build of the same source for the self-check (:meth:`check_vectorised`);
+    and sphlab/data/step_ref.c, the whole-step references, built with the same flags (and
+    scalar, for their own gain) on first use, since only the lattice cases need them."""
 
-    def __init__(self, lib, tmp, command: list[str], scalar=None):
+    def __init__(self, lib, tmp, command: list[str], scalar=None, step_build=None):
         self._lib, self._tmp, self.command = lib, tmp, command  # tmp lives as long as lib
         self._scalar = scalar
+        self._step_build, self._step_libs = step_build, {}  # (cc, flags, scalar flags, where)
+        self.steps_why = "no compiler given" if step_build is None else ""
         self.vector_gain: float | None = None
 
     @property
     def tuned(self) -> bool:
         return self.vector_gain is not None and self.vector_gain >= VECTOR_GAIN
+
+    @property
+    def has_steps(self) -> bool:
+        """Whether step_ref.c compiled (compiling it now if not yet tried; else see steps_why)."""
+        return self._steps() is not None
+
+    def _steps(self, scalar: bool = False):
+        """step_ref.c's library, or its scalar build; None if it is missing or did not compile."""
+        if self._step_build is None:
+            return None
+        if scalar not in self._step_libs:
+            cc, flags, scalar_flags, where = self._step_build
+            if not STEP_SOURCE.exists():
+                lib, why = None, f"{STEP_SOURCE} not found"
+            else:
+                lib, cmd, why = _compile(cc, scalar_flags if scalar else flags, where,
+                                         "step_scalar" if scalar else "step_ref", STEP_SOURCE)
+                why = why and f"the step reference did not compile: {' '.join(cmd)}: {why}"
+            self._step_libs[scalar] = lib
+            if not scalar:
+                self.steps_why = why
+        return self._step_libs[scalar]
 
     @classmethod
     def build(cls) -> tuple["CReference | None", str]:
@@ -184,12 +232,13 @@ class CReference:
         except ValueError as exc:
             return None, f"CFLAGS={os.environ['CFLAGS']!r}: {exc}"
         tmp = tempfile.TemporaryDirectory(prefix="sphlab-bench-")
-        lib, cmd, why = _compile(cc, C_FLAGS + user, Path(tmp.name), "density_ref")
+        where = Path(tmp.name)
+        lib, cmd, why = _compile(cc, C_FLAGS + user, where, "density_ref")
         if lib is None:
             return None, f"the C reference did not compile: {' '.join(cmd)}: {why}"
         scalar_flags = [f for f in C_FLAGS if f != "-fopenmp-simd"] + SCALAR_FLAGS[_family(cc)]
-        scalar, _, _ = _compile(cc, scalar_flags + user, Path(tmp.name), "density_scalar")
-        return cls(lib, tmp, cmd, scalar), ""
+        scalar, _, _ = _compile(cc, scalar_flags + user, where, "density_scalar")
+        return cls(lib, tmp, cmd, scalar, (cc, C_FLAGS + user, scalar_flags + user, where)), ""
 
     def check_vectorised(self, n: int = 100_000, reps: int = 7) -> str:
         """Time density only against the scalar build on the same particles; '' when the
@@ -210,11 +259,36 @@ class CReference:
         """Median seconds of search + density and of density only, the pairs, and rho."""
         x, y, m = (np.ascontiguousarray(a, dtype=np.float64) for a in (x, y, m))
         rho, out = np.empty(x.size), np.zeros(3)
-        ptr = lambda a: a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))  # noqa: E731
-        if self._lib.density_ref(x.size, ptr(x), ptr(y), ptr(m), h, reps, ptr(rho), ptr(out)):
+        if self._lib.density_ref(x.size, _ptr(x), _ptr(y), _ptr(m), h, reps, _ptr(rho), _ptr(out)):
             raise MemoryError("the C reference could not allocate its arrays")
         return {"search_density_s": out[0], "density_s": out[1], "pairs": int(out[2]), "rho": rho,
                 "vectorised": self.tuned if self.vector_gain is not None else None}
+
+    def corrector(self, inputs: dict, n_iter: int, reps: int = 1, scalar: bool = False) -> dict:
+        """step_ref.c's corrector_ref on :func:`c_inputs` of a density-homogenisation state:
+        median seconds of one iteration (of ``reps`` calls of ``n_iter``, each from the
+        state's velocities), the list's entries, its largest shift, and v, rho after them."""
+        n = inputs["x"].size
+        vx, vy, rho, out = np.empty(n), np.empty(n), np.empty(n), np.zeros(3)
+        lib = self._steps(scalar)
+        a = [_ptr(inputs[k]) for k in ("x", "y", "m", "vx", "vy", "box", "prm")]
+        if lib.corrector_ref(n, *a, n_iter, reps, _ptr(vx), _ptr(vy), _ptr(rho), _ptr(out)):
+            raise MemoryError("the C corrector reference could not allocate its arrays")
+        return {"seconds": out[0], "pairs": int(out[1]), "shift": out[2], "vx": vx, "vy": vy,
+                "rho": rho}
+
+    def wcsph(self, inputs: dict, steps: int = 1, scalar: bool = False) -> dict:
+        """step_ref.c's wcsph_ref on :func:`c_inputs` of a WCSPH state: median seconds of a
+        step (of ``steps`` from the state), the list's entries, its largest shift, and the
+        state after them (positions not wrapped into the box)."""
+        n = inputs["x"].size
+        res, out = {k: np.empty(n) for k in ("x", "y", "vx", "vy", "rho")}, np.zeros(3)
+        lib = self._steps(scalar)
+        a = [_ptr(inputs[k]) for k in ("x", "y", "m", "vx", "vy", "box", "prm")]
+        if lib.wcsph_ref(n, *a, steps, *(_ptr(res[k]) for k in ("x", "y", "vx", "vy", "rho")),
+                         _ptr(out)):
+            raise MemoryError("the C WCSPH reference could not allocate its arrays")
+        return {"seconds": out[0], "pairs": int(out[1]), "shift": out[2], **res}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -358,7 +432,8 @@ def rayleigh_state(n_target: int | None = None, extra: list[str] = (), turning: 
 
 def _corrector(scheme, st):
     """The scheme's N corrector iterations as a run does them (one compiled call), at today's
-    positions; returns (function, N) so that a repeat's time over N is one iteration.
+    positions; returns (function, N, its velocities (vx, vy)) so that a repeat's time over N
+    is one iteration.
 
     Fluid velocities start at zero each repeat and the list is not rebuilt (the shift limit is
     infinite): the tentative positions then move by the corrections alone, so every repeat
@@ -376,18 +451,26 @@ def _corrector(scheme, st):
         scheme.corrector_call(st, n_iter, vx, vy, xs, ys, math.inf)
 
     iterations()
-    return iterations, n_iter
+    return iterations, n_iter, (vx, vy)
+
+
+def _alternate(fn, reps, beside=None):
+    """Median seconds of fn over ``reps`` repeats, and what ``beside()`` (the C references)
+    returned, run before each repeat so that both see the same load on a shared machine."""
+    mine, theirs = [], []
+    for _ in range(reps):
+        if beside is not None:
+            theirs.append(beside())
+        mine.append(_timed(fn))
+    return statistics.median(mine), theirs
 
 
 def _beside_c(fn, reps, cref, lat, h):
     """Median seconds of fn, and of a C density pass run before each repeat (same load)."""
-    mine, theirs, c = [], [], None
-    for _ in range(reps):
-        if cref is not None:
-            c = cref.run(*lat, h, 1)
-            theirs.append(c["density_s"])
-        mine.append(_timed(fn))
-    return statistics.median(mine), (dict(c, density_s=statistics.median(theirs)) if c else None)
+    t, cs = _alternate(fn, reps, (lambda: cref.run(*lat, h, 1)) if cref is not None else None)
+    if not cs:
+        return t, None
+    return t, dict(cs[-1], density_s=statistics.median(c["density_s"] for c in cs))
 
 
 def _c_fields(rec, c, rate) -> None:
@@ -411,7 +494,7 @@ def step_cases(n_target, kernel_name, extra, threads, cref, quick) -> list[dict]
     rebuilds = st.stats["rebuilds"]
     t_step, c_step = _beside_c(lambda: scheme.step(st), reps, cref, lat, h)
     rebuilds = (st.stats["rebuilds"] - rebuilds) / reps
-    corrector, n_iter = _corrector(scheme, st)
+    corrector, n_iter, _ = _corrector(scheme, st)
     t_corr, c_corr = _beside_c(corrector, reps, cref, lat, h)
     t_corr /= n_iter
     numba.set_num_threads(1)
@@ -447,6 +530,133 @@ def all_step_cases(sizes, cref, quick, notes) -> list[dict]:
             out += step_cases(n, name, extra, 1, cref, quick)
     if not quick and _cores() >= 2:
         out += step_cases(100_000, "m4", [], 2, cref, quick)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Whole steps on the workload lattice, beside step_ref.c: a corrector iteration, a WCSPH step
+
+
+def lattice_state(scheme_name: str, n: int, h: float, seed: int = 0, periodic: bool = True):
+    """(scheme, state): ``scheme_name`` with its default parameters on the workload lattice of
+    about n particles (:func:`lattice`) in its periodic box (side sqrt(n), spacing 1, no walls;
+    or open), the M4 kernel at h (in spacings), Morris viscosity nu = NU (the explicit terms),
+    velocities N(0, SPEED^2) per component; prepared as a run prepares it, not relaxed."""
+    from .particles import Particles
+    from .registry import registries
+    from .scenes.base import Scene
+    from .space import Domain
+    from .state import State
+
+    regs = registries()
+    kernel, visc = regs["kernel"].get("m4"), regs["viscosity"].get("morris")
+    scheme = regs["scheme"].get(scheme_name)()
+    plugins = {"scene": Scene(), "scheme": scheme, "kernel": kernel(kernel.Params(h=h)),
+               "wall_model": regs["wall_model"].get("normal_only")(),
+               "viscosity": visc(visc.Params(nu=NU)),
+               "orientation": regs["orientation"].get("fixed")()}
+    x, y, m = lattice(n, seed)
+    side = math.isqrt(x.size)
+    p = Particles.allocate(x.size)
+    p.x[:], p.y[:], p.m[:] = x, y, m
+    p.vx[:], p.vy[:] = np.random.default_rng(seed + 1).normal(0.0, SPEED, (2, x.size))
+    box = Domain((-0.5, -0.5), (side - 0.5, side - 0.5), (periodic, periodic))  # i + jitter
+    st = State.from_plugins(plugins, (p, x.size, box))
+    scheme.prepare(st)
+    return scheme, st
+
+
+def c_inputs(scheme, st) -> dict:
+    """The state's particles and the scheme's numbers as step_ref.c takes them: x, y, m, v,
+    box = (x0, y0, Lx, Ly) and prm (corrector_ref's or wcsph_ref's, by the scheme)."""
+    p, h = st.p, st.kernel.params.h
+    prm = scheme.params
+    if scheme.name == "density_homogenization":
+        numbers = (h, st.skin, prm.dt, scheme.strength, scheme.rho0)
+    else:
+        from .schemes.wcsph import DELTA_ETA2
+
+        c, hm = scheme.c, scheme.h_mean
+        numbers = (h, st.skin, prm.dt, scheme.rho0, c, prm.gamma,
+                   prm.background * scheme.rho0 * (c * c), st.visc_prm[0], st.visc_prm[1],
+                   prm.delta * hm * c, DELTA_ETA2 * hm * hm)
+    if np.any((st.period > 0) & (st.period < 2 * (2 * h + st.skin))):
+        raise ValueError("step_ref.c takes one image per periodic axis: a period >= 2 cutoffs")
+    f = lambda a: np.ascontiguousarray(a, dtype=np.float64).copy()  # noqa: E731
+    return {"x": f(p.x), "y": f(p.y), "m": f(p.m), "vx": f(p.vx), "vy": f(p.vy),
+            "box": f([*st.origin, *st.period]), "prm": f(numbers)}
+
+
+def _speed_diff(cx, cy, sx, sy) -> float:
+    """The largest velocity difference over the largest speed of sphlab's (sx, sy)."""
+    return float(np.max(np.hypot(cx - sx, cy - sy)) / np.max(np.hypot(sx, sy)))
+
+
+def _lattice_case(case: str, n: int, h: float, cref, quick: bool) -> dict:
+    """One lattice case: sphlab's corrector iteration (the scheme's N in one compiled call,
+    from zero velocities, over N: as :func:`_corrector`) or WCSPH step (consecutive steps after
+    an untimed first), each repeat beside step_ref.c's same work on the same particles and a C
+    density pass on the open lattice of as many (for ``c_density_passes``). The velocities
+    are compared after the corrector's last repeat and after WCSPH's first step."""
+    dh = case == LATTICE_CORRECTOR
+    scheme, st = lattice_state("density_homogenization" if dh else "wcsph", n, h)
+    nf, reps = st.nf, _repeats(st.nf, quick)
+    steps = cref is not None and cref.has_steps
+    inputs, lat, c_first, rel = c_inputs(scheme, st), lattice(nf), None, None
+    if dh:
+        fn, per, v = _corrector(scheme, st)
+        inputs.update(vx=np.zeros(nf), vy=np.zeros(nf))  # as _corrector's repeats start
+        def ref(scalar=False):
+            return cref.corrector(inputs, per, 3 if scalar else 1, scalar)
+    else:
+        def ref(scalar=False):
+            return cref.wcsph(inputs, 3 if scalar else 1, scalar)
+        c_first = ref() if steps else None
+        scheme.step(st)  # compiles or loads from the cache; the acceleration is then kept
+        if c_first is not None:
+            rel = _speed_diff(c_first["vx"], c_first["vy"], st.p.vx, st.p.vy)
+        fn, per = (lambda: scheme.step(st)), 1
+    rebuilds = st.stats["rebuilds"]
+    beside = (lambda: (ref() if steps else None, cref.run(*lat, h, 1))) if cref else None
+    t, cs = _alternate(fn, reps, beside)
+    t /= per
+    rec = {"case": case, "n_particles": nf, "n_total": nf, "h_over_dx": h, "threads": 1,
+           "seconds": t, "seconds_per_particle": t / nf, "particle_iterations_per_s": nf / t,
+           "repeats": reps, "load_avg": _load(), "list_entries": int(st.nl.counts.sum())}
+    rec.update({"iterations": per} if dh else
+               {"neighbour_rebuilds_per_step": (st.stats["rebuilds"] - rebuilds) / reps})
+    if not cs:
+        return rec
+    dens = [d for _, d in cs]
+    d_s = statistics.median(d["density_s"] for d in dens)
+    rec.update(c_density_s=d_s, c_ref_pairs_per_s=dens[-1]["pairs"] / d_s,
+               c_density_passes=t / d_s, c_ref_vectorised=dens[-1]["vectorised"])
+    if not steps:
+        return rec
+    c_t, last = statistics.median(c["seconds"] for c, _ in cs), cs[-1][0]
+    if dh:
+        rel = _speed_diff(last["vx"], last["vy"], *v)
+    rec.update(c_ref_seconds=c_t, c_ref_seconds_per_particle=c_t / nf, ratio_to_c=c_t / t,
+               c_ref_density_passes=c_t / d_s, c_ref_max_rel_diff=rel,
+               c_ref_vector_gain=(ref(scalar=True)["seconds"] / c_t  # informative: not --quick
+                                  if not quick and cref._steps(scalar=True) else None),
+               c_ref_list_entries=last["pairs"],
+               c_ref_list_valid=bool(last["shift"] <= st.nl.rebuild_shift))
+    return rec
+
+
+def lattice_cases(sizes, hs, cref, quick, notes) -> list[dict]:
+    """A corrector iteration and a WCSPH step on the periodic lattice at each size and h/dx,
+    one thread, beside step_ref.c's (when it compiled)."""
+    if cref is not None and not cref.has_steps:
+        notes.append(f"the whole-step C references skipped: {cref.steps_why}")
+    numba.set_num_threads(1)
+    out = []
+    for n in sizes:
+        for h in hs:
+            for case in (LATTICE_CORRECTOR, LATTICE_WCSPH):
+                out.append(_lattice_case(case, n, h, cref, quick))
+                _progress(out[-1:])
     return out
 
 
@@ -594,17 +804,19 @@ def _mark(r: dict) -> str:
 
 
 def _row(r: dict) -> str:
-    """A markdown row; the step cases' C rate is C density passes x particles per second."""
+    """A markdown row; the Rayleigh cases' C rate is C density passes x particles per second,
+    the lattice cases' the C reference's own (its cost in C density passes in brackets)."""
     pairs = r.get("pairs_per_s")
     rate = pairs or r.get("particle_iterations_per_s")
     unit = "pairs/s" if pairs else "p-it/s" if rate else ""
     c = r.get("c_ref_pairs_per_s") if pairs else r.get("c_ref_seconds_per_particle")
     c = c if pairs or c is None else 1.0 / c
     label = r["case"] + (f" ({r['kernel']})" if r.get("kernel") else "")
+    own = f" (C {r['c_ref_density_passes']:.1f})" if "c_ref_density_passes" in r else ""
     return (f"| {label} | {r['n_particles']} | {r['h_over_dx']} | {r['threads']} | "
             f"{_fmt(r['seconds'])} | {_fmt(rate, '.3e')} {unit} | {_fmt(c, '.3e')} | "
             f"{_fmt(r.get('ratio_to_c'), '.3f')}{_mark(r)} | "
-            f"{_fmt(r.get('c_density_passes'), '.1f')}{_mark(r)} | "
+            f"{_fmt(r.get('c_density_passes'), '.1f')}{_mark(r)}{own} | "
             f"{_fmt(r.get('load_avg'))} |")
 
 
@@ -622,7 +834,7 @@ def _verdict(ok: bool) -> str:
 
 
 def targets(cases) -> list[str]:
-    """Issue 6's targets, each with the measured figure and 'met' or 'missed'."""
+    """Issue 6's targets and issue 26's, each with the measured figure and 'met' or 'missed'."""
     lines = [f"search + density >= 0.8 x C at N={r['n_particles']}, h/dx={r['h_over_dx']}: "
              f"{r['ratio_to_c']:.2f}{_mark(r)} ({_verdict(r['ratio_to_c'] >= 0.8)})"
              for r in _find(cases, SEARCH) if r["n_particles"] >= 50_000 and "ratio_to_c" in r]
@@ -643,6 +855,19 @@ def targets(cases) -> list[str]:
             f = ell["seconds"] / ref["seconds"]
             lines.append(f"corrector iteration, {name} / m4 <= 2.0 at N={ref['n_particles']}: "
                          f"{f:.2f} ({_verdict(f <= 2.0)})")
+    for r in _find(cases, LATTICE_CORRECTOR):
+        if "c_density_passes" in r:
+            cp = r["c_density_passes"]
+            own = (f"; the C iteration {r['c_ref_density_passes']:.2f}, sphlab "
+                   f"{r['ratio_to_c']:.2f}{_mark(r)} x C" if "ratio_to_c" in r else "")
+            lines.append(f"corrector iteration, periodic lattice, <= 2.5 C density passes at "
+                         f"N={r['n_particles']}, h/dx={r['h_over_dx']}: {cp:.2f}{_mark(r)} "
+                         f"({_verdict(cp <= 2.5)}{own})")
+    for r in _find(cases, LATTICE_WCSPH):
+        if "ratio_to_c" in r:
+            q = r["ratio_to_c"]
+            lines.append(f"wcsph step >= 0.5 x the C step at N={r['n_particles']}, "
+                         f"h/dx={r['h_over_dx']}: {q:.2f}{_mark(r)} ({_verdict(q >= 0.5)})")
     steps = [r for r in _find(cases, STEP, kernel="m4") if (r["n_target"] or 0) >= 10_000]
     if len(steps) >= 2:
         cost = [r["seconds_per_particle_iteration"] for r in steps]
@@ -697,14 +922,16 @@ def _bench(args) -> int:
     if RAYLEIGH.exists():
         sizes = [None] if quick else [None, 2000, 10_000, 100_000, 1_000_000]
         cases += all_step_cases(sizes, cref, quick, notes)
-        if not quick:
-            cases += compile_cases() + memory_cases(1_000_000)
     else:
         notes.append(f"{RAYLEIGH} not found: the Rayleigh, compile and memory cases were skipped")
+    cases += lattice_cases([100_000] + ([] if quick else [1_000_000]),
+                           [1.0] if quick else [1.0, 1.3], cref, quick, notes)
+    if RAYLEIGH.exists() and not quick:
+        cases += compile_cases() + memory_cases(1_000_000)
     print(HEADER)
     for r in cases:
         print(_row(r))
-    print("\nTargets (issue 6, 1 thread):")
+    print("\nTargets (issues 6 and 26, 1 thread):")
     for line in targets(cases) or ["(none of the targets' sizes is measured with --quick)"]:
         print(f"- {line}")
     for line in notes:

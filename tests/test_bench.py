@@ -1,5 +1,6 @@
 """`sphlab bench`: the quick bench runs and writes its JSON, and the C reference it divides by
-computes the same summation density as sphlab, both checked against an O(N^2) brute force.
+computes the same summation density as sphlab, both checked against an O(N^2) brute force;
+the whole-step references (step_ref.c) compute sphlab's corrector iteration and WCSPH step.
 
 Without that cross-check a fast C figure could be fast because it is wrong, and every
 `ratio_to_c` would mean nothing.
@@ -64,13 +65,87 @@ def test_c_reference_matches_sphlab_on_the_workload(cref):
     assert 20 < c["pairs"] / x.size < 22  # the issue's "about 21 per particle at h/dx = 1.3"
 
 
+@pytest.fixture(scope="module")
+def csteps(cref):
+    if not cref.has_steps:
+        pytest.skip(cref.steps_why)
+    return cref
+
+
+def speed_diff(c, vx, vy):
+    return np.max(np.hypot(c["vx"] - vx, c["vy"] - vy)) / np.max(np.hypot(vx, vy))
+
+
+@pytest.mark.parametrize("h", [1.0, 1.3])
+@pytest.mark.parametrize("n_iter, periodic", [(1, True), (4, True), (1, False)])
+def test_c_corrector_iterations_are_sphlabs(csteps, h, periodic, n_iter):
+    """step_ref.c's corrector (tentative move, density, pt, correction, v += dv) against the
+    scheme's compiled iterations on the same particles, from random velocities. (Open, the
+    lattice's edges are under tension, rho < rho0: in 4 iterations they move beyond the list.)"""
+    scheme, st = bench.lattice_state("density_homogenization", 900, h, periodic=periodic)
+    c = csteps.corrector(bench.c_inputs(scheme, st), n_iter)
+    p = st.p
+    vx, vy, xs, ys = p.vx.copy(), p.vy.copy(), p.x.copy(), p.y.copy()
+    assert scheme.corrector_call(st, n_iter, vx, vy, xs, ys, math.inf) == n_iter
+    dvx, dvy = vx - p.vx, vy - p.vy
+    assert np.max(np.hypot(dvx, dvy)) > 1e-3  # the corrections are not vacuous
+    assert speed_diff(c, vx, vy) < 1e-13
+    assert np.max(np.hypot(c["vx"] - vx, c["vy"] - vy)) < 1e-12 * np.max(np.hypot(dvx, dvy))
+    assert np.max(np.abs(c["rho"] - p.rho) / p.rho) < 1e-13
+    assert c["pairs"] == st.nl.counts.sum() and c["shift"] < st.nl.rebuild_shift
+
+
+@pytest.mark.parametrize("periodic", [True, False])
+@pytest.mark.parametrize("h", [1.0, 1.3])
+@pytest.mark.parametrize("steps", [1, 2])
+def test_c_wcsph_steps_are_sphlabs(csteps, h, periodic, steps):
+    """step_ref.c's kick-drift-kick (continuity + delta-SPH, Tait, pressure + Morris) against
+    WCSPH.step with its defaults; the second step uses the first one's end acceleration."""
+    scheme, st = bench.lattice_state("wcsph", 900, h, periodic=periodic)
+    inputs = bench.c_inputs(scheme, st)
+    c = csteps.wcsph(inputs, steps)
+    for _ in range(steps):
+        scheme.step(st)
+    p, period = st.p, st.period
+    dvx, dvy = p.vx - inputs["vx"], p.vy - inputs["vy"]
+    assert np.max(np.hypot(dvx, dvy)) > 1e-3
+    assert speed_diff(c, p.vx, p.vy) < 1e-13
+    assert np.max(np.hypot(c["vx"] - p.vx, c["vy"] - p.vy)) < 1e-12 * np.max(np.hypot(dvx, dvy))
+    assert np.max(np.abs(c["rho"] - p.rho) / p.rho) < 1e-13
+    for k, (cx, sx) in enumerate(((c["x"], p.x), (c["y"], p.y))):
+        d = cx - sx
+        if period[k] > 0:  # sphlab wraps positions into the box, step_ref.c does not
+            d = (d + period[k] / 2) % period[k] - period[k] / 2
+        assert np.max(np.abs(d)) < 1e-12
+    assert c["pairs"] == st.nl.counts.sum() and st.stats["rebuilds"] == 0
+
+
+def test_the_step_references_scalar_builds_compute_the_same(csteps):
+    scheme, st = bench.lattice_state("density_homogenization", 400, 1.3)
+    inputs = bench.c_inputs(scheme, st)
+    vec, sca = csteps.corrector(inputs, 4), csteps.corrector(inputs, 4, scalar=True)
+    assert speed_diff(sca, vec["vx"], vec["vy"]) < 1e-13
+
+
+def test_without_the_step_reference_the_lattice_cases_say_so(cref, monkeypatch, tmp_path):
+    monkeypatch.setattr(bench, "STEP_SOURCE", tmp_path / "step_ref.c")
+    ref, why = bench.CReference.build()
+    assert ref is not None and not ref.has_steps and "not found" in ref.steps_why
+    notes = []
+    cases = bench.lattice_cases([400], [1.0], ref, True, notes)
+    assert [r["case"] for r in cases] == [bench.LATTICE_CORRECTOR, bench.LATTICE_WCSPH]
+    assert all("ratio_to_c" not in r and r["c_density_passes"] > 0 for r in cases)
+    assert len(notes) == 1 and "skipped" in notes[0]
+
+
 def test_quick_bench_writes_the_cases(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "--quick", "--json", str(out)]) == 0
     cases = json.loads(out.read_text())
     assert isinstance(cases, list) and cases
     names = {r["case"] for r in cases}
-    assert {bench.SEARCH, bench.DENSITY, bench.STEP, bench.CORRECTOR} <= names
+    assert {bench.SEARCH, bench.DENSITY, bench.STEP, bench.CORRECTOR, bench.LATTICE_CORRECTOR,
+            bench.LATTICE_WCSPH} <= names
     for r in cases:
         assert REQUIRED <= r.keys(), r
         assert r["seconds"] > 0
@@ -83,8 +158,16 @@ def test_quick_bench_writes_the_cases(tmp_path, capsys):
             assert r["c_ref_max_rel_diff"] < 1e-10
             assert r["c_ref_pairs"] == r["pairs"]
             assert math.isclose(r["ratio_to_c"], r["c_ref_seconds"] / r["seconds"])
+    whole = [r for r in cases if r["case"] in (bench.LATTICE_CORRECTOR, bench.LATTICE_WCSPH)
+             and "ratio_to_c" in r]
+    for r in whole:
+        assert r["c_ref_max_rel_diff"] < 1e-12 and r["c_ref_list_valid"]
+        assert r["c_ref_list_entries"] == r["list_entries"]
+        assert math.isclose(r["ratio_to_c"], r["c_ref_seconds"] / r["seconds"])
+        assert math.isclose(r["c_density_passes"] * r["ratio_to_c"], r["c_ref_density_passes"])
     table = capsys.readouterr().out
     assert "| neighbour search + density | 10000 |" in table
+    assert ("wcsph step >= 0.5 x the C step at N=99856, h/dx=1.0" in table) == bool(whole)
 
 
 def test_unwritable_json_path_is_a_user_error_before_measuring(tmp_path, capsys):

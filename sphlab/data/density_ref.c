@@ -17,6 +17,7 @@
         -shared -fPIC density_ref.c
    (numba's FP semantics: gcc vectorises the kernel only without trapping math)
    and called through ctypes on the very particle arrays sphlab is timed on (one thread).
+   step_ref.c (the whole-step references) #includes this file for its grid, timer and median.
 */
 #include <math.h>
 #include <stdint.h>
