@@ -131,8 +131,10 @@ class _Plan:
 
 
 def _plan(cfg, plugins, dt) -> _Plan:
-    t_end, every = plugins["scene"].duration(plugins)
-    t_end, every = cfg.run.t_end or t_end, cfg.run.sample_every or every
+    t_end, every = cfg.run.t_end, cfg.run.sample_every
+    if not (t_end and every):  # the scene's own duration only where the config is silent
+        own_t, own_every = plugins["scene"].duration(plugins)
+        t_end, every = t_end or own_t, every or own_every
     n = max(int(round(t_end / dt)), 1)
     k = cfg.run.snapshots
     return _Plan(n, max(int(round(every / dt)), 1),
@@ -148,12 +150,12 @@ def simulate(cfg, progress=None, plugins: dict | None = None) -> RunResult:
     # here, in what may be a worker sharing its memory with other runs, without them
     plugins = plugins if plugins is not None else assemble(cfg, sizes=False)
     scheme, scene = plugins["scheme"], plugins["scene"]
-    plan = _plan(cfg, plugins, scheme.dt)
     res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__},
                     probes=diagnostics())
     st, clock = None, _Clock()
     monitor = StabilityMonitor(monitor_params(cfg.run.monitor, scene), scene.reference_speed())
     try:
+        plan = _plan(cfg, plugins, scheme.dt)
         st = State.from_plugins(plugins, rng=np.random.default_rng(cfg.seed))
         res.metrics.update(n_particles=int(st.nf), n_wall_particles=int(len(st.p) - st.nf))
         _advance(cfg, scheme, st, plan, res, clock, monitor, progress)

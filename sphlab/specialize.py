@@ -6,8 +6,8 @@ never hits in a new process (the argument's type is the dispatcher object). So l
 template file (sphlab's own: sphlab/schemes/passes.py) whose plugin functions are globals bound
 in one marked block, and this module writes, per combination of plugins, a copy of the template
 with that block binding them and, after it, the pair geometry all templates share
-(sphlab/schemes/prelude.py: ``FAST``, ``pair_w``, ``pair_geometry``), imports it, and lets
-numba cache it like any module. A plugin's
+(sphlab/schemes/prelude.py: ``FAST``, ``pair_w``, ``pair_geometry``, ``wall_term``), imports
+it, and lets numba cache it like any module. A plugin's
 numbers are not part of the binding: they reach its functions as a tuple of floats at call
 time (:meth:`sphlab.registry.Plugin.compiled_params`), so one copy serves every value.
 

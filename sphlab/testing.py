@@ -442,7 +442,8 @@ def check_scene(scene, kernel=None, steps: int = 40, nu: float = 0.1, seed: int 
     m = res.metrics
     _require(m["status"] in ("ok", "decoupled"), label,
              f"a {steps}-step run ended {m['status']}: {m['status_reason']}")
-    _require(bool(res.measures), label, "measure returned nothing from a run with samples")
+    _require(bool(set(res.measures) - {"warnings"}), label,
+             "measure returned nothing from a run with samples")
     problems = _measure_problems(res.measures, nu)
     _require(not problems, label, "measure: " + "; ".join(problems))
 
@@ -474,6 +475,7 @@ class PeriodicBox(Scene):
         p.y[:] = (Y.ravel() + rng.uniform(-prm.jitter, prm.jitter, nn) * dx) % (n * dx)
         p.vx[:] = rng.normal(0, prm.speed, nn)
         p.vy[:] = rng.normal(0, prm.speed, nn)
+        p.m[:], p.rho[:] = dx * dx, 1.0  # unit density at any spacing
         self.walls = ()
         return p, nn, Domain((0.0, 0.0), (n * dx, n * dx), (True, True))
 
@@ -533,8 +535,8 @@ def check_scheme(scheme, steps: int = 40, nu: float = 0.1, seed: int = 0,
                  f"over 1e-12 of sum m|v| = {scale:.4g} (pass conserves_momentum=False for a "
                  f"scheme with one-sided terms)")
     again = _box_run(fresh(), PeriodicBox(), steps, nu, seed)[0]
-    _require(all(np.array_equal(getattr(again.p, k), getattr(p, k)) for k in ("x", "y", "vx", "vy")),
-             label, "two runs from the same seed differ")
+    same = all(np.array_equal(getattr(again.p, k), getattr(p, k)) for k in ("x", "y", "vx", "vy"))
+    _require(same, label, "two runs from the same seed differ")
     rest = PeriodicBox(PeriodicBox.Params(jitter=0.0, speed=0.0))
     st = _box_run(fresh(), rest, steps, nu, seed)[0]
     vmax = float(np.max(np.hypot(st.p.vx[:st.nf], st.p.vy[:st.nf])))

@@ -284,12 +284,12 @@ def test_velocity_noise_without_a_mean_flow_does_not_turn_the_axes():
     assert rms[2.0] < 1.0 and rms[0.0] > 2.5, rms
 
 
-def _boosted_axes(strat, vx, vy, boost, rng_seed=7, updates=5):
+def _boosted_axes(strat, vx, vy, boost, rng_seed=7, updates=5, theta0=0.6):
     """Axes after ``updates`` updates of a sheared, noisy patch whose velocity is boosted by
-    ``boost`` along x: the same particles, the same noise."""
+    ``boost`` along x: the same particles, the same noise; every axis starts at ``theta0``."""
     rng = np.random.default_rng(rng_seed)
     x, y = patch(rng, n=16)
-    st = bare_state(x, y, np.zeros(x.size), np.zeros(x.size), np.zeros(x.size))
+    st = bare_state(x, y, np.zeros(x.size), np.zeros(x.size), np.full(x.size, theta0))
     for k in range(updates):
         st.p.vx[:] = vx(x, y) + 0.02 * rng.standard_normal(x.size) + boost
         st.p.vy[:] = vy(x, y) + 0.02 * rng.standard_normal(x.size)
@@ -302,13 +302,14 @@ def _boosted_axes(strat, vx, vy, boost, rng_seed=7, updates=5):
 def test_only_the_gradient_axes_are_the_same_in_a_moving_frame(follow):
     """A vortex-like shear u = 0.1 (y, -0.5 x) seen from a frame moving at -2 U along x: the
     velocity axes all turn along the boost, the gradient axes (L is the same in both frames)
-    agree with the frame at rest to round-off."""
+    agree with the frame at rest to round-off, having turned from their start."""
     cls = AdaptiveOrientation
     shear_u, shear_v = (lambda x, y: 0.1 * y), (lambda x, y: -0.05 * x)
     got = {}
     for boost in (0.0, 2.0):
         strat = cls(cls.Params(follow=follow, max_turn_deg=None))
         got[boost], inner = _boosted_axes(strat, shear_u, shear_v, boost)
+    assert np.median(axis_error(got[0.0][inner], 0.6)) > 0.3  # they did turn (to ~x)
     gap = axis_error(got[2.0][inner], got[0.0][inner])
     if follow == "gradient":
         assert gap.max() < 1e-9, gap.max()
@@ -317,14 +318,20 @@ def test_only_the_gradient_axes_are_the_same_in_a_moving_frame(follow):
 
 
 def test_gradient_axes_lie_along_a_planar_shear_for_either_sign():
-    """u = +-gamma y: the slip direction is x whatever the sign and the frame's speed."""
+    """v = gamma (n . r) t along t at 30 degrees: the slip direction is t whatever the sign of
+    gamma and the frame's speed, from axes that start at 0.6 rad."""
     cls = AdaptiveOrientation
-    for gamma, boost in ((0.1, 0.0), (-0.1, 0.0), (0.1, 3.0)):
-        strat = cls(cls.Params(follow="gradient", max_turn_deg=None, dead_band_deg=0.0))
-        theta, inner = _boosted_axes(strat, lambda x, y: gamma * y, lambda x, y: 0 * x, boost,
+    phi = np.radians(30.0)
+    tx, ty, nx, ny = np.cos(phi), np.sin(phi), -np.sin(phi), np.cos(phi)
+    # noise_rest 0: the local rest speed counts a shear's own spread over the disc as noise,
+    # and its blend holds the axes 2.5 degrees (median) towards where they started
+    for gamma, boost in ((0.3, 0.0), (-0.3, 0.0), (0.3, 3.0)):
+        strat = cls(cls.Params(follow="gradient", max_turn_deg=None, dead_band_deg=0.0,
+                               noise_rest=0.0))
+        theta, inner = _boosted_axes(strat, lambda x, y: gamma * (nx * x + ny * y) * tx,
+                                     lambda x, y: gamma * (nx * x + ny * y) * ty, boost,
                                      updates=1)
-        # the noise (0.02 a component) tilts the smoothed gradient by well under a degree
-        assert np.degrees(axis_error(theta[inner], 0.0)).max() < 2.0, (gamma, boost)
+        assert np.degrees(axis_error(theta[inner], phi)).max() < 2.0, (gamma, boost)
 
 
 def test_gradient_axes_pass_the_orientation_checks():

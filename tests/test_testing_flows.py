@@ -13,6 +13,7 @@ from sphlab.testing import check_scene, check_scheme
 
 SMALL_SCENES = {"rayleigh": dict(length=8, height=12, fit_from=1.0), "uniform_channel": dict(length=8),
                 "parabolic_channel": dict(length=8), "annulus": dict(r_in=10, r_out=16),
+                "stopped_plate": dict(length=6, height=12, t_stop=1.0, fit_from=1.0),
                 "taylor_green": dict(length=20)}
 
 

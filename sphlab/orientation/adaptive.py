@@ -30,8 +30,9 @@ the scene (issue 14's flow-agnostic strategy; measured in docs/results.md).
   kernel's shape from L too: Shapiro et al. 1996, ApJS 103, 269; Owen et al. 1998, ApJS 116,
   155). A uniform boost changes the mean flow's direction everywhere and L nowhere, so these
   axes do not depend on the frame; the velocity axes do. It has no streamline turn (that rate
-  needs the velocity), and its rest speeds are spreads of velocity across h: rest_speed times
-  U, or times the fluid's rms h |L| now, and the local noise as above.
+  needs the velocity: ``corotate`` is ignored), and its rest speeds are spreads of velocity
+  across h: rest_speed times U, or rest_speed^2 times the fluid's mean slip strength
+  h^2 (sigma_1^2 - sigma_2^2) now, and the local noise as above.
 
 The measurements that set the defaults, and the comparison of both ``follow`` modes on flows
 that set none of them: docs/results.md, "The flattening factor f and the orientation".
@@ -92,6 +93,9 @@ class AdaptiveParams(RestSpeedParams):
     # gradient does not: ``gradient`` takes the smoothed flow's slip direction, the principal
     # axis of L L^T (the ``shear`` strategy's), with the rest speeds measured as h |L| (the
     # smoothed velocity's spread across h) and no streamline turn, which needs the velocity.
+    # Its local rest speed (noise_rest) still counts a shear's own spread over the kernel disc
+    # as noise: the axes then lag towards their previous angle (2.5 degrees, median, in a
+    # test shear turned 4.4 degrees from them); noise_rest: 0 removes that lag.
     follow: Literal["velocity", "gradient"] = Field(
         "velocity", description="velocity: along the smoothed mean flow; gradient: along its "
                                 "slip direction (frame independent)")
@@ -224,7 +228,8 @@ class AdaptiveOrientation(TurnLimited, Orientation):
         """Each fluid particle's squared rest speed: the global one, or noise_rest times its
         neighbourhood's velocity fluctuation where that is larger (``once``: the one-pass mean
         velocity). With ``strength`` (the slip tensor's, a squared speed) the global one is
-        rest_speed times U, or times the fluid's rms of h |L| now: no velocity enters it."""
+        (rest_speed U)^2, or rest_speed^2 times the fluid's mean strength now: no velocity
+        enters it."""
         prm, nf = self.params, state.nf
         if strength is None:
             eps2 = np.full(nf, prm.rest_speed2(state))
