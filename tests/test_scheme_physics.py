@@ -9,12 +9,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sphlab import testing
 from sphlab.config import load_config
-from sphlab.particles import Particles
 from sphlab.registry import registry
 from sphlab.run import assemble, simulate
-from sphlab.scenes.base import Scene
-from sphlab.space import Domain
 from sphlab.state import State
 
 QUIET = ["run.snapshots=0", "run.figures=false"]
@@ -28,23 +26,15 @@ def _state(config: str, overrides=()):
     return plugins["scheme"], st
 
 
-class PeriodicBox(Scene):
-    """A doubly periodic box of jittered fluid, no walls: the setting of the conservation tests."""
+class PeriodicBox(testing.PeriodicBox):
+    """sphlab.testing's wall-free box, jittered by 0.2 dx: the setting of the conservation tests
+    (U = 1, as every scene's, for the strategies that read it)."""
 
-    name = "periodic_box_test"
+    def __init__(self):
+        super().__init__(self.Params(jitter=0.2))
 
-    def build(self, kernel, rng):
-        n = 16
-        g = (np.arange(n) + 0.5)
-        X, Y = np.meshgrid(g, g, indexing="ij")
-        p = Particles.allocate(n * n)
-        p.x[:] = X.ravel() + rng.uniform(-0.2, 0.2, n * n)
-        p.y[:] = Y.ravel() + rng.uniform(-0.2, 0.2, n * n)
-        p.vx[:] = rng.normal(0, 0.1, n * n)
-        p.vy[:] = rng.normal(0, 0.1, n * n)
-        p.x %= n
-        p.y %= n
-        return p, n * n, Domain((0.0, 0.0), (float(n), float(n)), (True, True))
+    def reference_speed(self) -> float:
+        return 1.0
 
 
 def _box_state(viscosity: str = "morris"):
