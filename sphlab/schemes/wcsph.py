@@ -251,10 +251,16 @@ class WCSPH(KickDriftKick, Scheme):
         p.x += dt * p.vx  # wall particles move with their wall's velocity
         p.y += dt * p.vy
         wrap(p.x, p.y, st.origin, st.period)
+        self.after_drift(st, at_rest)
         self._forces(st, at_rest)
         self._kick(st, 0.5 * dt, at_rest)
         st.t += dt
         st.step += 1
+
+    def after_drift(self, st, at_rest: bool) -> None:
+        """A subclass's correction of the drifted positions x^(n+1) (particle shifting, say),
+        called once per step, the relaxation's included, before the forces there; it keeps the
+        positions wrapped (sphlab.space.wrap). Nothing here."""
 
     def relax(self, st, steps: int) -> None:
         """Damped WCSPH at rest (KickDriftKick._relax_damped), on the summation density."""

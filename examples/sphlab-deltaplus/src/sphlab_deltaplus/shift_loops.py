@@ -1,0 +1,46 @@
+"""The particle-shifting loop of delta-plus SPH: a template, never imported itself.
+
+:func:`sphlab.specialize.passes_for` reads this file as text and writes a copy with the run's
+kernel (and wall model, viscosity) functions bound in the block below and sphlab's pair
+geometry after it (``FAST``, ``pair_w``, ``pair_geometry``), so that numba inlines them and
+caches the loop on disk. Each row writes only its own outputs (a gather), so a ``prange`` loop
+gives the same bits with any thread count.
+"""
+
+import numba as nb
+
+if __name__ == "sphlab_deltaplus.shift_loops":
+    raise ImportError("sphlab_deltaplus/shift_loops.py is a template with no plugins bound; "
+                      "get its loop from sphlab.specialize.passes_for")
+
+
+# --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
+# --- end of plugin bindings
+
+
+@nb.njit(cache=True, parallel=True, fastmath=FAST)
+def shift_pass(kern, rows, x, y, period, m, rho, nf, wall_own, coef, r_tic, n_tic, w_dx,
+               dx_out, dy_out):
+    """The shift of each fluid particle a < nf (Sun, Colagrossi, Marrone & Zhang 2017,
+    CMAME 315, 25), their particle shifting technique:
+
+        dr_a = -coef sum_b [1 + r_tic (W_ab / W(dx))^n_tic] V_b grad_a W_ab,   V_b = m_b / rho_b,
+
+    over fluid and wall neighbours; a wall particle's density is its own (``wall_own``) or, as
+    the wall model mirrors it, the fluid particle's. The bracket's second term (their
+    anti-clustering term) pushes apart pairs closer than the lattice spacing dx.
+    """
+    table, counts, _ = rows
+    for a in nb.prange(nf):
+        sx = 0.0
+        sy = 0.0
+        for k in range(counts[a]):
+            b = table[a, k]
+            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+            rho_b = rho[b] if (b < nf or wall_own) else rho[a]
+            ratio = pair_w(kern, a, b, rx, ry) / w_dx
+            f = (1.0 + r_tic * ratio ** n_tic) * m[b] / rho_b
+            sx += f * gx
+            sy += f * gy
+        dx_out[a] = -coef * sx
+        dy_out[a] = -coef * sy
