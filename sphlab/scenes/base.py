@@ -154,6 +154,14 @@ class Scene(Plugin):
     def reference_speed(self) -> float:
         return 1.0
 
+    def sound_speed_scale(self, nu: float) -> float:
+        """The speed that the explicit schemes' sound speed is set against, c = it /
+        scheme.mach (``nu``: the run's viscosity); by default :meth:`reference_speed`. A slow
+        viscous flow can return a larger one (Morris, Fox & Zhu 1997 ask c^2 to exceed
+        nu U / L as well as U^2, over the density variation allowed) without changing the
+        speed the monitor and the profile noise are measured in."""
+        return self.reference_speed()
+
     def streamline_angle(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Angle from x of the reference flow's streamline at each (x, y) (any branch, mod pi).
 

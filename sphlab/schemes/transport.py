@@ -133,14 +133,15 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
     def time_step_bounds_for(self, scene, kernel, viscosity) -> dict[str, tuple[float, str]]:
         U = scene.reference_speed()
         a, b = kernel.axes()
-        return self.time_step_bounds(min(a, b), U / self.params.mach, U, viscosity.nu,
+        c = scene.sound_speed_scale(viscosity.nu) / self.params.mach
+        return self.time_step_bounds(min(a, b), c, U, viscosity.nu,
                                      h_mean=math.sqrt(a * b))
 
     def prepare(self, st) -> None:
         prm, k = self.params, st.kernel
         self.refuse_time_step(st)
         self.rho0 = prm.rho0 if prm.rho0 is not None else st.scene.lattice_density(k)
-        self.c = st.scene.reference_speed() / prm.mach
+        self.c = st.scene.sound_speed_scale(st.viscosity.nu) / prm.mach
         self.pb = prm.background * self.rho0 * self.c * self.c
         self.h_min = min(k.axes())
         self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])

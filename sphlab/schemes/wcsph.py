@@ -13,7 +13,8 @@ Fluid particles a carry a density, a pressure from a stiff equation of state, an
                 plus a uniform background pressure ``background * rho0 c^2``,
 
 (Monaghan 1994, JCP 110, 399; Morris, Fox & Zhu 1997, JCP 136, 214). The speed of sound is
-c = U / mach with U the scene's reference speed, so density varies by about mach^2.
+c = U / mach with U the scene's reference speed (its ``sound_speed_scale``, which a slow
+viscous flow may raise), so density varies by about mach^2.
 
 The summation density, the pressure force and the viscous term are the engine's passes
 (st.passes: density_pass; pressure_pass with pt = p / rho^2 and c = 1; viscosity_pass with the
@@ -100,7 +101,8 @@ EOS = {"tait": tait_pt, "linear": linear_pt}
 def time_step_bounds(h: float, c: float, U: float, nu: float) -> dict[str, tuple[float, str]]:
     """The static bounds on dt, name -> (value, formula with its numbers)."""
     out = {"CFL": (CFL * h / (c + U),
-                   f"{CFL} h / (c + U) with h = {h:g}, c = U / mach = {c:g}, U = {U:g}")}
+                   f"{CFL} h / (c + U) with h = {h:g}, c = {c:g} (sound-speed scale / mach), "
+                   f"U = {U:g}")}
     if nu > 0:
         out["viscous"] = (VISCOUS * h * h / nu, f"{VISCOUS} h^2 / nu with h = {h:g}, nu = {nu:g}")
     return out
@@ -163,14 +165,15 @@ class WCSPH(KickDriftKick, Scheme):
     def time_step_bounds_for(self, scene, kernel, viscosity) -> dict[str, tuple[float, str]]:
         """CFL and viscous bounds with h the kernel's shortest axis scale."""
         U = scene.reference_speed()
-        return time_step_bounds(min(kernel.axes()), U / self.params.mach, U, viscosity.nu)
+        c = scene.sound_speed_scale(viscosity.nu) / self.params.mach
+        return time_step_bounds(min(kernel.axes()), c, U, viscosity.nu)
 
     def prepare(self, st) -> None:
         prm, k = self.params, st.kernel
         self.refuse_time_step(st)
         rho_lattice = st.scene.lattice_density(k)
         self.rho0 = prm.rho0 if prm.rho0 is not None else rho_lattice
-        self.c = st.scene.reference_speed() / prm.mach
+        self.c = st.scene.sound_speed_scale(st.viscosity.nu) / prm.mach
         self.h_min = min(k.axes())  # the bounds' h: the kernel's shortest axis scale
         self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])  # delta-SPH's h (alpha beta = h^2)
         nf, n = st.nf, len(st.p)
