@@ -297,6 +297,43 @@ def test_cost_accuracy_chart_one_flow_per_panel(tmp_path, checked, monkeypatch):
         assert numbered == len(figs.pareto_front(own["loop_time_s"].to_numpy(), err))
 
 
+def test_cost_accuracy_chart_takes_each_flows_own_metric(tmp_path, checked, monkeypatch):
+    """metric: scene -> column: each panel's errors (and its front) from its own estimator, a
+    run without it is left out, and the report's front is per flow as well."""
+    from sphlab.study.report import _speed_section
+    from sphlab.study.spec import SpeedAccuracyFigure, Study
+
+    df = _two_flow_table()
+    tg = df["scene.name"] == "taylor_green"
+    df["nu_flux_ratio"] = np.where(tg, np.nan, 3.0 - df["nu_eff_ratio"])  # Rayleigh only
+    df.loc[df.index[0], "nu_flux_ratio"] = np.nan  # one Rayleigh run the flux cannot read
+    seen = {}
+    save = figs._save
+
+    def keep(fig, path):
+        seen["panels"] = [(ax.get_title(), ax.get_ylabel(),
+                           [tuple(p) for coll in ax.collections for p in coll.get_offsets()])
+                          for ax in fig.axes if ax.get_visible()]
+        save(fig, path)
+
+    monkeypatch.setattr(figs, "_save", keep)
+    opts = SpeedAccuracyFigure(metric={"rayleigh": "nu_flux_ratio",
+                                       "taylor_green": "nu_eff_ratio"})
+    drawn = figs.speed_accuracy(df, ["scheme.dt"], opts, tmp_path)
+    assert drawn and not checked["speed_accuracy.png"]
+    (ray, ray_label, ray_pts), (tgt, tg_label, tg_pts) = seen["panels"]
+    assert (ray, tgt) == ("rayleigh", "taylor_green")
+    assert "nu_flux_ratio" in ray_label and "nu_eff_ratio" in tg_label
+    flux_err = {round(e, 12) for e in (df.loc[~tg, "nu_flux_ratio"] - 1).abs().dropna()}
+    assert {round(e, 12) for _, e in ray_pts} <= flux_err  # the flux's errors, not nu_eff's
+    assert min(c for c, _ in ray_pts) > df.loc[df.index[0], "loop_time_s"]  # the unread run
+    study = Study.model_validate({"name": "t", "base": "x.yaml",
+                                  "figures": {"speed_accuracy": opts.model_dump()}})
+    section = "\n".join(_speed_section(df, ["scheme.dt"], study))
+    assert "rayleigh: cost = loop_time_s, error = |nu_flux_ratio - 1|" in section
+    assert "taylor_green: cost = loop_time_s, error = |nu_eff_ratio - 1|" in section
+
+
 def _convergence_table() -> pd.DataFrame:
     """A synthetic convergence study: two flows, three schemes, a dt sweep at dx = 1 and a dx
     sweep with dt and h zipped to it; each flow's values in a range of its own, so that a

@@ -321,7 +321,7 @@ def _plain_log_ticks(axis, lo: float | None = None, hi: float | None = None) -> 
     axis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:g}"))
 
 
-def _flows(df: pd.DataFrame) -> list[tuple[str | None, pd.DataFrame]]:
+def flows(df: pd.DataFrame) -> list[tuple[str | None, pd.DataFrame]]:
     """(scene, its runs) per flow, in the order of first appearance; one unnamed when the
     table does not say which flow a run is."""
     if "scene.name" not in df.columns or df["scene.name"].isna().all():
@@ -354,16 +354,27 @@ def _front_panel(ax, sub: pd.DataFrame, series, groups, numeric_axes) -> list[st
     return _front_names(sub.iloc[front], groups, numeric_axes)
 
 
+def cost_and_error(df: pd.DataFrame, opts) -> pd.DataFrame:
+    """The finished runs with a cost and an error: ``_cost``, ``_err`` = |metric - target| and
+    ``_metric`` (the column the error came from: one for every flow, or per scene)."""
+    if opts.cost not in df.columns:
+        return df.head(0)
+    ok = df[df["status"] == "ok"].copy()
+    scenes = ok["scene.name"] if "scene.name" in ok.columns else pd.Series(None, index=ok.index)
+    ok["_metric"] = [opts.metric_of(sc) for sc in scenes]
+    ok["_cost"] = numeric(ok, opts.cost)
+    ok["_err"] = np.nan
+    for name in opts.metrics():
+        rows = ok["_metric"] == name
+        if name in ok.columns and rows.any():
+            ok.loc[rows, "_err"] = (numeric(ok.loc[rows], name) - opts.target).abs()
+    return ok[np.isfinite(ok["_cost"]) & np.isfinite(ok["_err"]) & (ok["_cost"] > 0)]
+
+
 def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     """Cost against error, one panel per flow with its own front: an error on one flow says
     nothing about an error on another, so no front may rank runs of two flows."""
-    df = _chosen(df, opts)
-    if opts.metric not in df.columns or opts.cost not in df.columns:
-        return []
-    ok = df[df["status"] == "ok"].copy()
-    ok["_cost"] = numeric(ok, opts.cost)
-    ok["_err"] = (numeric(ok, opts.metric) - opts.target).abs()
-    ok = ok[np.isfinite(ok["_cost"]) & np.isfinite(ok["_err"]) & (ok["_cost"] > 0)]
+    ok = cost_and_error(_chosen(df, opts), opts)
     if ok.empty:
         return []
     numeric_axes = _numeric_axes(ok, swept)
@@ -375,26 +386,27 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     enc = Encoding(firsts, cols, colour="scheme.name") if groups else Encoding(firsts, [])
     series = [(sub, enc.style(sub.iloc[0], k), label(sub.iloc[0], cols) if groups else None)
               for k, (_, sub) in enumerate(parts)]
-    flows = _flows(ok)
-    ncols = min(len(flows), 3)
-    nrows = -(-len(flows) // ncols)
+    by_flow = flows(ok)
+    ncols = min(len(by_flow), 3)
+    nrows = -(-len(by_flow) // ncols)
     fig, axes = _figure(ncols, nrows, width=6.0 if ncols == 1 else 3.8 * ncols + 2.0,
                         height=4.2 if nrows == 1 else 3.4 * nrows)
-    for ax in axes.ravel()[len(flows):]:
+    for ax in axes.ravel()[len(by_flow):]:
         ax.set_visible(False)
     fronts, panels = [], []
-    for ax, (scene, sub) in zip(axes.ravel(), flows):
+    for ax, (scene, sub) in zip(axes.ravel(), by_flow):
         names = _front_panel(ax, sub, series, groups, numeric_axes)
         listed = ", ".join(f"{k}: {n}" for k, n in enumerate(names, 1))
         fronts.append(f"{scene}: {listed}" if scene else listed)
         if scene:
             ax.set_title(scene, fontsize=9)
         ax.set_xlabel(readable(opts.cost), fontsize=8)
-        ax.set_ylabel(f"error |{opts.metric} - {opts.target:g}|", fontsize=8)
+        ax.set_ylabel(f"error |{sub['_metric'].iloc[0]} - {opts.target:g}|", fontsize=8)
         panels.append((ax, series))
     _key_legend(fig, panels, enc)
     _save(fig, out / "speed_accuracy.png")
-    return [("speed_accuracy.png", f"{readable(opts.cost)} against |{opts.metric} - "
+    metric = " or ".join(opts.metrics())
+    return [("speed_accuracy.png", f"{readable(opts.cost)} against |{metric} - "
                                    f"{opts.target:g}| for the runs that finished, one panel per "
                                    f"flow; circled: that flow's Pareto front (no run of the flow "
                                    f"is both cheaper and more accurate), cheapest first: "

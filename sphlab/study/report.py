@@ -369,21 +369,23 @@ def _warnings_section(df) -> list[str]:
 
 
 def _speed_section(df, swept, study: Study) -> list[str]:
+    """Each flow's Pareto front (never one front over two flows' errors)."""
     opts = study.figures.speed_accuracy
-    if opts is None or opts.metric not in df.columns or opts.cost not in df.columns:
+    if opts is None:
         return []
-    ok = df[df["status"] == "ok"].copy()
-    ok["error"] = (numeric(ok, opts.metric) - opts.target).abs()
-    ok["cost"] = numeric(ok, opts.cost)
-    ok = ok[np.isfinite(ok["error"]) & np.isfinite(ok["cost"]) & (ok["cost"] > 0)]
+    ok = figs.cost_and_error(df, opts).rename(columns={"_cost": "cost", "_err": "error"})
     if ok.empty:
         return []
-    front = ok.iloc[figs.pareto_front(ok["cost"].to_numpy(), ok["error"].to_numpy())]
     keys = series_columns(ok, swept)
     show = list(dict.fromkeys(["run_id"] + keys + ["cost", "error", "particle_steps_per_s"]))
-    return ["## Pareto front: cost against accuracy", "",
-            f"cost = {opts.cost}, error = |{opts.metric} - {opts.target:g}|; no run is both "
-            "cheaper and more accurate than these.", "", to_markdown(front[show]), ""]
+    out = ["## Pareto front: cost against accuracy, per flow", ""]
+    for scene, sub in figs.flows(ok):
+        front = sub.iloc[figs.pareto_front(sub["cost"].to_numpy(), sub["error"].to_numpy())]
+        out += [f"{scene + ': ' if scene else ''}cost = {opts.cost}, error = "
+                f"|{sub['_metric'].iloc[0]} - {opts.target:g}|; no run of the flow is both "
+                "cheaper and more accurate than these.", "",
+                to_markdown(front[[c for c in show if c in front.columns]]), ""]
+    return out
 
 
 def write_report(store, manifest: dict, df: pd.DataFrame) -> Path:

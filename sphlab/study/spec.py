@@ -139,9 +139,18 @@ class NuEffFigure(_CaseFilter):
 class SpeedAccuracyFigure(_CaseFilter):
     # Cost: any column of results.csv (loop_time_s: the time loop without compilation, the
     # cost of a method; wall_time_s includes compiling on a cold cache); error: |metric - target|.
+    # ``metric``: one column for every flow, or scene name -> column (each flow's panel from
+    # the estimator that reads all of its runs; a flow not named is left out).
     cost: str = "loop_time_s"
-    metric: str = "nu_eff_ratio"
+    metric: str | dict[str, str] = "nu_eff_ratio"
     target: float = 1.0
+
+    def metric_of(self, scene) -> str | None:
+        """The metric of a flow's panel (None: the flow is not drawn)."""
+        return self.metric.get(scene) if isinstance(self.metric, dict) else self.metric
+
+    def metrics(self) -> list[str]:
+        return sorted(set(self.metric.values())) if isinstance(self.metric, dict) else [self.metric]
 
 
 class StabilityMapFigure(_Strict):

@@ -26,3 +26,8 @@ cases:
 
 metrics: [nu_eff_ratio, nu_flux_ratio, operator_moment, nu_scheme_excess,
           nu_flux_scheme_excess, amplitude_intercept, shift_max_dx, status, loop_time_s]
+# Cost against accuracy, one panel per flow, each from the estimator that reads every one of its
+# runs (the shifted Rayleigh profiles are too noisy for the free erfc fit; the flux reads them).
+figures:
+  speed_accuracy:
+    metric: {rayleigh: nu_flux_ratio, taylor_green: nu_eff_ratio}
