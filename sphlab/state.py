@@ -70,6 +70,9 @@ class State:
         self.period = self.domain.period
         self.origin = self.domain.origin
         n = len(self.p)
+        # the particles of walls that slide along themselves, at the places they were built
+        self.held = [(w.index, self.p.x[w.index].copy(), self.p.y[w.index].copy())
+                     for w in getattr(self.scene, "walls", ()) if not w.moves]
         self.g = tuple(np.zeros(n) for _ in range(4))
         self.sdet = np.zeros(n)
         self.ghost_vx, self.ghost_vy = np.zeros(n), np.zeros(n)
@@ -133,6 +136,14 @@ class State:
         if self.flattening is None:
             self.flattening = np.ones(len(self.p))
         return self.flattening
+
+    def hold_walls(self, x, y) -> None:
+        """Put the particles of the walls that slide along themselves (``Wall.moves`` False)
+        back at their places in positions (x, y) of every particle: a scheme calls it after each
+        move of the wall particles, so that they carry their wall's velocity and stay put."""
+        for index, x0, y0 in self.held:
+            x[index] = x0
+            y[index] = y0
 
     def neighbors_at(self, x, y):
         """The neighbour table for positions (x, y), rebuilt when the list says it must be

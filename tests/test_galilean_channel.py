@@ -23,6 +23,7 @@ exactly, tested below). Small scenes: an 8 x 12 channel, ~150 particles, seconds
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,7 @@ from sphlab.config import load_config
 from sphlab.monitor import profile_noise
 from sphlab.run import assemble, simulate
 from sphlab.scenes.base import RunRecord
+from sphlab.scenes.uniform_channel import UniformChannel
 from sphlab.schemes import transport
 from sphlab.state import State
 
@@ -60,11 +62,24 @@ INVARIANT = {
 pytestmark = pytest.mark.usefixtures("one_thread")  # tests/conftest.py
 
 
-def boosted(config: str, overrides, uf: float, t_end: float = T_END, every: float = EVERY):
+class HeldWalls(UniformChannel):
+    """The uniform channel whose walls slide along themselves (``Wall.moves`` False)."""
+
+    def build(self, kernel, rng):
+        built = super().build(kernel, rng)
+        self.walls = tuple(dataclasses.replace(w, moves=False) for w in self.walls)
+        return built
+
+
+def boosted(config: str, overrides, uf: float, t_end: float = T_END, every: float = EVERY,
+            held: bool = False):
     """(samples, measures, state, scheme) of a uniform-channel run at frame_velocity ``uf``: relaxed at
-    rest, then the flow set and stepped to t_end, the profile sampled every ``every``."""
+    rest, then the flow set and stepped to t_end, the profile sampled every ``every``; ``held``:
+    the walls carry the frame's velocity and stay in place."""
     cfg = load_config(str(CONFIGS / config), [*QUIET, *overrides, f"scene.frame_velocity={uf}"])
     plugins = assemble(cfg)
+    if held:
+        plugins["scene"] = HeldWalls(plugins["scene"].params)
     scheme, scene = plugins["scheme"], plugins["scene"]
     st = State.from_plugins(plugins, rng=np.random.default_rng(cfg.seed))
     scheme.prepare(st)
@@ -143,6 +158,23 @@ def test_walls_move_with_the_frame_and_wrap_around():
         assert np.all(np.minimum(shift, L - shift) < 1e-9), cfg.scheme.name
         assert np.array_equal(st.p.y[st.nf:], y0) and np.array_equal(st.p.ny[st.nf:], ny0)
         assert np.all(st.p.vx[st.nf:] == 1.0) and np.all(st.p.vy[st.nf:] == 0.0)
+
+
+@pytest.mark.parametrize("scheme", list(INVARIANT))
+def test_walls_held_in_place_carry_their_velocity_and_stay_put(scheme):
+    # A wall that slides along itself (a lid): every scheme's drift leaves its particles where
+    # they were built while they carry the frame's velocity into the pair terms. Periodic in x,
+    # the held walls' flow is the moving walls' with the wall lattice at another phase.
+    config, overrides = INVARIANT[scheme]
+    s1, _, st1, _ = boosted(config, overrides, 1.0)
+    s_held, _, st, _ = boosted(config, overrides, 1.0, held=True)
+    built = st.scene.build(st.kernel, np.random.default_rng(0))[0]
+    nf = st.nf
+    assert np.array_equal(st.p.x[nf:], built.x[nf:]) and np.array_equal(st.p.y[nf:], built.y[nf:])
+    assert np.all(st.p.vx[nf:] == 1.0) and np.all(st.p.vy[nf:] == 0.0)
+    assert not np.array_equal(st.p.x[:nf], built.x[:nf])  # the fluid did move
+    # measured at t = 10: 1.1e-3 U (DH), 3e-4 (tvf advective), under 1e-4 or 0 for the rest
+    assert profile_gap(s1, s_held) < 5e-3
 
 
 def test_tvf_with_adamis_stress_depends_on_the_frame():

@@ -26,13 +26,16 @@ class Wall:
     particles' unit normals (``p.nx``, ``p.ny``, pointing into the fluid) and no-slip flags
     (``p.noslip``, equal to ``noslip``) are set by :meth:`Scene.build`. ``velocity(t0, t1)``
     gives the wall's velocity (vx, vy) over the step from t0 to t1: the wall particles carry it
-    and move by it; None: the wall stays at rest.
+    and, if ``moves``, move by it; None: the wall stays at rest. ``moves = False`` is a wall
+    that slides along itself, such as a cavity's lid: its particles carry the velocity into the
+    pair terms and stay where they were built (:meth:`sphlab.state.State.hold_walls`).
     """
 
     name: str
     index: slice
     noslip: bool
     velocity: Callable[[float, float], tuple[float, float]] | None = None
+    moves: bool = True
 
 
 @dataclass

@@ -241,6 +241,7 @@ class DensityHomogenization(Scheme):
         # Wall particles go straight to their place at t + dt; fluid moves tentatively.
         xs[nf:] = p.x[nf:] + dt * p.vx[nf:]
         ys[nf:] = p.y[nf:] + dt * p.vy[nf:]
+        st.hold_walls(xs, ys)
         w["tau"][:] = 0.0
         self.iterate(st, prm.iterations, vx, vy, xs, ys)
         if self.torque_free:

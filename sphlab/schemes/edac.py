@@ -183,6 +183,7 @@ class EDAC(TransportVelocityScheme):
         xs, ys = w["xs"], w["ys"]
         xs[:] = p.x + 0.5 * dt * w["tvx"]
         ys[:] = p.y + 0.5 * dt * w["tvy"]
+        st.hold_walls(xs, ys)
         st.neighbors_at(xs, ys)
         h2 = self.h_mean * self.h_mean
         vx, vy = (w["tvx"], w["tvy"]) if self.params.divergence == "transport" else (p.vx, p.vy)

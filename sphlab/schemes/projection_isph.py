@@ -360,6 +360,7 @@ class ProjectionISPH(Scheme):
             w["x0"][:], w["y0"][:] = p.x, p.y
             p.x += theta * dt * p.vx
             p.y += theta * dt * p.vy
+            st.hold_walls(p.x, p.y)
             wrap(p.x, p.y, st.origin, st.period)
         st.neighbors_at(p.x, p.y)
         st.orientation.update(st)
@@ -384,6 +385,7 @@ class ProjectionISPH(Scheme):
             p.y[:nf] += 0.5 * dt * (p.vy[:nf] + vy)
         p.x[nf:] += dt * p.vx[nf:]  # wall particles move with their wall's velocity
         p.y[nf:] += dt * p.vy[nf:]
+        st.hold_walls(p.x, p.y)
         p.vx[:nf] = vx
         p.vy[:nf] = vy
         if prm.shift > 0.0 and not at_rest:

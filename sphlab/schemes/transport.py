@@ -211,6 +211,7 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
         p, w = st.p, self._work
         p.x += dt * w["tvx"]
         p.y += dt * w["tvy"]
+        st.hold_walls(p.x, p.y)
         wrap(p.x, p.y, st.origin, st.period)
 
     def _start(self, st) -> None:

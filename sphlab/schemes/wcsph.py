@@ -233,6 +233,7 @@ class WCSPH(KickDriftKick, Scheme):
         xs, ys = w["xs"], w["ys"]
         xs[:] = p.x + 0.5 * dt * p.vx
         ys[:] = p.y + 0.5 * dt * p.vy
+        st.hold_walls(xs, ys)
         st.neighbors_at(xs, ys)
         h = self.h_mean
         st.passes.continuity_pass(st.kern, st.nl.rows, xs, ys, st.period, st.props, p.vx, p.vy,
@@ -253,6 +254,7 @@ class WCSPH(KickDriftKick, Scheme):
             self._continuity(st, dt)
         p.x += dt * p.vx  # wall particles move with their wall's velocity
         p.y += dt * p.vy
+        st.hold_walls(p.x, p.y)
         wrap(p.x, p.y, st.origin, st.period)
         self.after_drift(st, at_rest)
         self._forces(st, at_rest)
