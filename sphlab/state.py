@@ -72,7 +72,7 @@ class State:
         n = len(self.p)
         # the particles of walls that slide along themselves, at the places they were built
         self.held = [(w.index, self.p.x[w.index].copy(), self.p.y[w.index].copy())
-                     for w in getattr(self.scene, "walls", ()) if not w.moves]
+                     for w in getattr(self.scene, "walls", ()) if not getattr(w, "moves", True)]
         self.g = tuple(np.zeros(n) for _ in range(4))
         self.sdet = np.zeros(n)
         self.ghost_vx, self.ghost_vy = np.zeros(n), np.zeros(n)

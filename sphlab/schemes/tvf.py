@@ -6,7 +6,7 @@ is the paper's equation of state (the Tait form with gamma = 1) of the summation
 
     p_a = p0 (rho_a / rho0 - 1),    p0 = rho0 c^2,    c = U / mach,
 
-with rho0 the summation density of the scene's ideal lattice, so a relaxed lattice is at
+with U the scene's sound-speed scale (its reference speed unless it says otherwise), rho0 the summation density of the scene's ideal lattice, so a relaxed lattice is at
 p = 0. A wall particle's pressure is that of its own summation density (wall_model.
 wall_density: summation) or the fluid particle's (mirror), as in wcsph.
 

@@ -16,15 +16,19 @@ from sphlab_deltaplus import DeltaPlus
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
-def _state(scheme, jitter=0.3, speed=0.1, n=16, seed=0):
-    """A prepared state of ``scheme`` in sphlab's periodic test box (M4, h = dx = 1, Morris)."""
+def _plugins(scene, scheme):
+    """``scene`` and ``scheme`` with M4 at h = dx = 1, normal-only walls, Morris nu = 0.1."""
     get = lambda family, name, **kw: registry(family).get(name)(  # noqa: E731
         registry(family).get(name).Params(**kw))
-    plugins = {"scene": PeriodicBox(PeriodicBox.Params(n=n, jitter=jitter, speed=speed)),
-               "scheme": scheme, "kernel": get("kernel", "m4"),
-               "wall_model": get("wall_model", "normal_only"),
-               "viscosity": get("viscosity", "morris", nu=0.1),
-               "orientation": get("orientation", "fixed")}
+    return {"scene": scene, "scheme": scheme, "kernel": get("kernel", "m4"),
+            "wall_model": get("wall_model", "normal_only"),
+            "viscosity": get("viscosity", "morris", nu=0.1),
+            "orientation": get("orientation", "fixed")}
+
+
+def _state(scheme, jitter=0.3, speed=0.1, n=16, seed=0):
+    """A prepared state of ``scheme`` in sphlab's periodic test box (M4, h = dx = 1, Morris)."""
+    plugins = _plugins(PeriodicBox(PeriodicBox.Params(n=n, jitter=jitter, speed=speed)), scheme)
     st = State.from_plugins(plugins, rng=np.random.default_rng(seed))
     scheme.prepare(st)
     return st
@@ -57,8 +61,8 @@ def test_the_shift_is_the_papers_sum_over_every_pair():
     p, nf, L = st.p, st.nf, st.period[0]
     sx, sy = scheme.shift_xy
     st.neighbors_at(p.x, p.y)
-    scheme.loops.shift_pass(st.kern, st.nl.rows, p.x, p.y, st.period, p.m, p.rho, nf, True,
-                            scheme.coef, 0.2, 4.0, scheme.w_dx, sx, sy)
+    scheme.loops.shift_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, nf, True,
+                            st.wall_prm, scheme.coef, 0.2, 4.0, scheme.w_dx, sx, sy)
     rx = p.x[:, None] - p.x[None, :]
     ry = p.y[:, None] - p.y[None, :]
     rx -= L * np.round(rx / L)
@@ -75,6 +79,53 @@ def test_the_shift_is_the_papers_sum_over_every_pair():
     assert np.max(np.abs(sy - want_y)) < 1e-12 * scale
 
 
+def test_at_walls_the_shift_keeps_their_normal_part_with_the_mirrored_density():
+    # a jittered Rayleigh channel with normal-only walls that mirror the fluid's density: every
+    # fluid pair as in the paper, every fluid-wall term with rho_w := rho_a and only its part
+    # along the wall particle's normal (flat walls), summed here over every pair
+    walls = registry("wall_model").get("normal_only")
+    rayleigh = registry("scene").get("rayleigh")
+    scheme = DeltaPlus(DeltaPlus.Params())
+    plugins = _plugins(rayleigh(rayleigh.Params(height=8.0, jitter=0.3)), scheme)
+    plugins["wall_model"] = walls(walls.Params(wall_density="mirror"))
+    st = State.from_plugins(plugins, rng=np.random.default_rng(1))
+    scheme.prepare(st)
+    p, nf, L = st.p, st.nf, st.period[0]
+    sx, sy = scheme.shift_xy
+    st.neighbors_at(p.x, p.y)
+    scheme.loops.shift_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, nf,
+                            False, st.wall_prm, scheme.coef, 0.2, 4.0, scheme.w_dx, sx, sy)
+    rx = p.x[:nf, None] - p.x[None, :]
+    ry = p.y[:nf, None] - p.y[None, :]
+    rx -= L * np.round(rx / L)
+    gx, gy = _m4_grad(rx, ry)
+    rho_b = np.where(np.arange(len(p))[None, :] < nf, p.rho[None, :], p.rho[:nf, None])
+    f = (1 + 0.2 * (_m4_w(rx, ry) / _m4_w(1.0, 0.0)) ** 4) * p.m[None, :] / rho_b
+    tx, ty = f * gx, f * gy
+    wall = np.arange(len(p)) >= nf
+    along = tx[:, wall] * p.nx[wall] + ty[:, wall] * p.ny[wall]
+    tx[:, wall], ty[:, wall] = along * p.nx[wall], along * p.ny[wall]
+    want_x, want_y = -scheme.coef * tx.sum(axis=1), -scheme.coef * ty.sum(axis=1)
+    scale = np.max(np.hypot(want_x, want_y))
+    assert scale > 1e-4 and np.any(np.abs(along) > 1e-3)  # the walls do push
+    assert np.max(np.abs(sx - want_x)) < 1e-12 * scale
+    assert np.max(np.abs(sy - want_y)) < 1e-12 * scale
+
+
+def test_the_coefficient_follows_the_flow_speed_not_the_sound_speed():
+    # CFL Ma = (c dt / h)(U / c) = U dt / h: a scene that raises c (sound_speed_scale) leaves it
+    class FastSound(PeriodicBox):
+        def sound_speed_scale(self, nu):
+            return 3.0 * self.reference_speed()
+
+    scheme = DeltaPlus(DeltaPlus.Params(dt=0.005))
+    plugins = _plugins(FastSound(FastSound.Params(n=16, jitter=0.3, speed=0.25)), scheme)
+    st = State.from_plugins(plugins, rng=np.random.default_rng(0))
+    scheme.prepare(st)
+    assert scheme.c == pytest.approx(3.0 / scheme.params.mach)
+    assert scheme.coef == pytest.approx(1.0 * 0.005 * 4.0, rel=1e-12)  # U dt (2h)^2 / h, U = 1
+
+
 def test_without_the_shift_and_with_the_tait_eos_it_is_wcsph_bit_for_bit():
     wcsph = registry("scheme").get("wcsph")
     sa, sb = wcsph(wcsph.Params()), DeltaPlus(DeltaPlus.Params(eos="tait", shift=0.0))
@@ -84,6 +135,17 @@ def test_without_the_shift_and_with_the_tait_eos_it_is_wcsph_bit_for_bit():
         sb.step(b)
     for key in ("x", "y", "vx", "vy", "rho"):
         assert np.array_equal(getattr(a.p, key), getattr(b.p, key)), key
+    # with the shift on, one step from the same state puts every particle where wcsph's step
+    # does plus its shift (the end-of-step kick changes velocities only)
+    sa, sb = wcsph(wcsph.Params()), DeltaPlus(DeltaPlus.Params(eos="tait"))
+    a, b = _state(sa), _state(sb)
+    sa.step(a)
+    sb.step(b)
+    L = a.period[0]
+    for pos, shift in ((a.p.x, sb.shift_xy[0]), (a.p.y, sb.shift_xy[1])):
+        moved = (getattr(b.p, "x" if pos is a.p.x else "y") - pos + 0.5 * L) % L - 0.5 * L
+        assert np.max(np.abs(moved - shift)) < 1e-12
+    assert np.max(np.abs(sb.shift_xy)) > 1e-4
 
 
 def _density_spread(st):

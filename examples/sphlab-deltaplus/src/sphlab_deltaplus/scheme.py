@@ -58,9 +58,9 @@ class DeltaPlus(WCSPH):
         super().prepare(st)
         prm, k = self.params, st.kernel
         self.loops = passes_for(TEMPLATE, **plugin_functions(k, st.wall_model, st.viscosity))
-        h = self.h_mean
-        cfl = self.c * prm.dt / h
-        self.coef = prm.shift * cfl * prm.mach * (k.support * h) ** 2
+        h, U = self.h_mean, st.scene.reference_speed()
+        cfl_ma = U * prm.dt / h  # CFL Ma = (c dt / h)(U / c), whatever sets c
+        self.coef = prm.shift * cfl_ma * (k.support * h) ** 2
         dx = math.sqrt(math.prod(st.scene.lattice_spacing()))
         self.w_dx = k.sigma * k.shape(dx / h) / (h * h)  # W at one lattice spacing
         self.dx = dx
@@ -73,8 +73,8 @@ class DeltaPlus(WCSPH):
             return
         p, nf, prm, (sx, sy) = st.p, st.nf, self.params, self.shift_xy
         st.neighbors_at(p.x, p.y)
-        self.loops.shift_pass(st.kern, st.nl.rows, p.x, p.y, st.period, p.m, p.rho, nf,
-                              st.wall_model.own_density, self.coef, prm.shift_r,
+        self.loops.shift_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, nf,
+                              st.wall_model.own_density, st.wall_prm, self.coef, prm.shift_r,
                               float(prm.shift_n), self.w_dx, sx, sy)
         p.x[:nf] += sx
         p.y[:nf] += sy
