@@ -355,8 +355,10 @@ def _front_panel(ax, sub: pd.DataFrame, series, groups, numeric_axes) -> list[st
 
 
 def cost_and_error(df: pd.DataFrame, opts) -> pd.DataFrame:
-    """The finished runs with a cost and an error: ``_cost``, ``_err`` = |metric - target| and
-    ``_metric`` (the column the error came from: one for every flow, or per scene)."""
+    """The finished runs of the chart's cases with a cost and an error: ``_cost``, ``_err`` =
+    |metric - target| and ``_metric`` (the column the error came from: one for every flow, or
+    per scene), for the figure and the report's table alike."""
+    df = _chosen(df, opts)
     if opts.cost not in df.columns:
         return df.head(0)
     ok = df[df["status"] == "ok"].copy()
@@ -374,7 +376,7 @@ def cost_and_error(df: pd.DataFrame, opts) -> pd.DataFrame:
 def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     """Cost against error, one panel per flow with its own front: an error on one flow says
     nothing about an error on another, so no front may rank runs of two flows."""
-    ok = cost_and_error(_chosen(df, opts), opts)
+    ok = cost_and_error(df, opts)
     if ok.empty:
         return []
     numeric_axes = _numeric_axes(ok, swept)

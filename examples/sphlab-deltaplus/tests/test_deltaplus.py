@@ -62,7 +62,7 @@ def test_the_shift_is_the_papers_sum_over_every_pair():
     sx, sy = scheme.shift_xy
     st.neighbors_at(p.x, p.y)
     scheme.loops.shift_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, nf, True,
-                            st.wall_prm, scheme.coef, 0.2, 4.0, scheme.w_dx, sx, sy)
+                            scheme.coef, 0.2, 4.0, scheme.w_dx, sx, sy)
     rx = p.x[:, None] - p.x[None, :]
     ry = p.y[:, None] - p.y[None, :]
     rx -= L * np.round(rx / L)
@@ -79,10 +79,9 @@ def test_the_shift_is_the_papers_sum_over_every_pair():
     assert np.max(np.abs(sy - want_y)) < 1e-12 * scale
 
 
-def test_at_walls_the_shift_keeps_their_normal_part_with_the_mirrored_density():
-    # a jittered Rayleigh channel with normal-only walls that mirror the fluid's density: every
-    # fluid pair as in the paper, every fluid-wall term with rho_w := rho_a and only its part
-    # along the wall particle's normal (flat walls), summed here over every pair
+def test_at_walls_the_shift_takes_the_wall_particles_whole_with_the_mirrored_density():
+    # a jittered Rayleigh channel with walls that mirror the fluid's density: every pair as in
+    # the paper, a fluid-wall term with rho_w := rho_a, summed here over every pair
     walls = registry("wall_model").get("normal_only")
     rayleigh = registry("scene").get("rayleigh")
     scheme = DeltaPlus(DeltaPlus.Params())
@@ -94,7 +93,7 @@ def test_at_walls_the_shift_keeps_their_normal_part_with_the_mirrored_density():
     sx, sy = scheme.shift_xy
     st.neighbors_at(p.x, p.y)
     scheme.loops.shift_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, nf,
-                            False, st.wall_prm, scheme.coef, 0.2, 4.0, scheme.w_dx, sx, sy)
+                            False, scheme.coef, 0.2, 4.0, scheme.w_dx, sx, sy)
     rx = p.x[:nf, None] - p.x[None, :]
     ry = p.y[:nf, None] - p.y[None, :]
     rx -= L * np.round(rx / L)
@@ -103,11 +102,9 @@ def test_at_walls_the_shift_keeps_their_normal_part_with_the_mirrored_density():
     f = (1 + 0.2 * (_m4_w(rx, ry) / _m4_w(1.0, 0.0)) ** 4) * p.m[None, :] / rho_b
     tx, ty = f * gx, f * gy
     wall = np.arange(len(p)) >= nf
-    along = tx[:, wall] * p.nx[wall] + ty[:, wall] * p.ny[wall]
-    tx[:, wall], ty[:, wall] = along * p.nx[wall], along * p.ny[wall]
     want_x, want_y = -scheme.coef * tx.sum(axis=1), -scheme.coef * ty.sum(axis=1)
     scale = np.max(np.hypot(want_x, want_y))
-    assert scale > 1e-4 and np.any(np.abs(along) > 1e-3)  # the walls do push
+    assert scale > 1e-4 and np.max(np.abs(ty[:, wall].sum(axis=1))) > 1e-3  # the walls push
     assert np.max(np.abs(sx - want_x)) < 1e-12 * scale
     assert np.max(np.abs(sy - want_y)) < 1e-12 * scale
 

@@ -74,7 +74,7 @@ class DeltaPlus(WCSPH):
         p, nf, prm, (sx, sy) = st.p, st.nf, self.params, self.shift_xy
         st.neighbors_at(p.x, p.y)
         self.loops.shift_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, nf,
-                              st.wall_model.own_density, st.wall_prm, self.coef, prm.shift_r,
+                              st.wall_model.own_density, self.coef, prm.shift_r,
                               float(prm.shift_n), self.w_dx, sx, sy)
         p.x[:nf] += sx
         p.y[:nf] += sy

@@ -2,7 +2,7 @@
 
 :func:`sphlab.specialize.passes_for` reads this file as text and writes a copy with the run's
 kernel (and wall model, viscosity) functions bound in the block below and sphlab's pair
-geometry after it (``FAST``, ``pair_w``, ``pair_geometry``, ``wall_term``), so that numba inlines them and
+geometry after it (``FAST``, ``pair_w``, ``pair_geometry``), so that numba inlines them and
 caches the loop on disk. Each row writes only its own outputs (a gather), so a ``prange`` loop
 gives the same bits with any thread count.
 """
@@ -19,18 +19,18 @@ if __name__ == "sphlab_deltaplus.shift_loops":
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
-def shift_pass(kern, rows, x, y, period, props, rho, nf, wall_own, wprm, coef, r_tic, n_tic,
-               w_dx, dx_out, dy_out):
+def shift_pass(kern, rows, x, y, period, props, rho, nf, wall_own, coef, r_tic, n_tic, w_dx,
+               dx_out, dy_out):
     """The shift of each fluid particle a < nf (Sun, Colagrossi, Marrone & Zhang 2017,
     CMAME 315, 25), their particle shifting technique:
 
         dr_a = -coef sum_b [1 + r_tic (W_ab / W(dx))^n_tic] V_b grad_a W_ab,   V_b = m_b / rho_b,
 
-    over fluid and wall neighbours. A wall particle's density is its own (``wall_own``) or, as
-    the wall model mirrors it, the fluid particle's, and its term passes through the wall
-    model's ``project`` like every fluid-wall term (``wall_term``: normal-only walls keep its
-    normal part, so a wall lattice sliding past does not shift the fluid along the wall). The
-    bracket's second term (their anti-clustering term) pushes apart pairs closer than dx.
+    over fluid and wall neighbours: the wall particles enter whole, as the paper's ghost
+    particles do (not through the wall model's ``project``: the measured reason is in the
+    package's README). A wall particle's density is its own (``wall_own``) or, as the wall
+    model mirrors it, the fluid particle's. The bracket's second term (their anti-clustering
+    term) pushes apart pairs closer than dx.
     """
     table, counts, first = rows
     m = props[0]
@@ -48,8 +48,7 @@ def shift_pass(kern, rows, x, y, period, props, rho, nf, wall_own, wprm, coef, r
             rx, ry, gx, gy = pair_geometry(kern, a, w, x, y, period)
             rho_w = rho[w] if wall_own else rho[a]
             f = (1.0 + r_tic * (pair_w(kern, a, w, rx, ry) / w_dx) ** n_tic) * m[w] / rho_w
-            px, py = wall_term(props, w, rx, ry, f * gx, f * gy, wprm)
-            sx += px
-            sy += py
+            sx += f * gx
+            sy += f * gy
         dx_out[a] = -coef * sx
         dy_out[a] = -coef * sy
