@@ -32,22 +32,16 @@ def shift_pass(kern, rows, x, y, period, props, rho, nf, wall_own, coef, r_tic, 
     model mirrors it, the fluid particle's. The bracket's second term (their anti-clustering
     term) pushes apart pairs closer than dx.
     """
-    table, counts, first = rows
+    table, counts, _ = rows
     m = props[0]
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
-        for k in range(first[a]):
+        for k in range(counts[a]):  # fluid neighbours first, then walls (the list's order)
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            f = (1.0 + r_tic * (pair_w(kern, a, b, rx, ry) / w_dx) ** n_tic) * m[b] / rho[b]
-            sx += f * gx
-            sy += f * gy
-        for k in range(first[a], counts[a]):
-            w = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, w, x, y, period)
-            rho_w = rho[w] if wall_own else rho[a]
-            f = (1.0 + r_tic * (pair_w(kern, a, w, rx, ry) / w_dx) ** n_tic) * m[w] / rho_w
+            rho_b = rho[b] if (b < nf or wall_own) else rho[a]
+            f = (1.0 + r_tic * (pair_w(kern, a, b, rx, ry) / w_dx) ** n_tic) * m[b] / rho_b
             sx += f * gx
             sy += f * gy
         dx_out[a] = -coef * sx
