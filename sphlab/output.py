@@ -25,9 +25,9 @@ def _json_safe(v):
     return v
 
 
-def profiles_frame(samples, coord: str) -> pd.DataFrame:
-    rows = [pd.DataFrame({"t": t, coord: c, "u": u}) for t, c, u in samples]
-    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(columns=["t", coord, "u"])
+def profiles_frame(samples, coord: str, value: str = "u") -> pd.DataFrame:
+    rows = [pd.DataFrame({"t": t, coord: c, value: u}) for t, c, u in samples]
+    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(columns=["t", coord, value])
 
 
 # Particle fields that ParaView should see as one vector (z = 0) or one 2x2 tensor (row-major)
@@ -125,6 +125,9 @@ def write_run(out_dir, cfg: dict, res, figures: bool = True) -> None:
     coord = scene_cls.profile_coord
     prof = profiles_frame(res.samples, coord)
     atomic_write(out / "profiles.csv", prof.to_csv(index=False))
+    for name, (coord, samples) in res.extra.items():
+        atomic_write(out / f"profiles_{name}.csv",
+                     profiles_frame(samples, coord, name).to_csv(index=False))
     atomic_write(out / "timeseries.csv", pd.DataFrame(res.timeseries).to_csv(index=False))
     write_snapshots(out / "snapshots", res.snapshots)
     if res.traceback:

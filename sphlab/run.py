@@ -7,6 +7,7 @@ the reason), an exception inside a plugin is a 'failed' run with its traceback: 
 
 from __future__ import annotations
 
+import re
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -28,12 +29,14 @@ from .state import State
 # physics: what a comparison of two runs' bits leaves out (docs/determinism.md)
 MACHINE_KEYS = ("wall_time_s", "compile_time_s", "relax_time_s", "loop_time_s", "setup_time_s",
                 "particle_steps_per_s", "compilations")
+PROFILE_NAME = re.compile(r"[a-z][a-z0-9_]*")  # a scene's extra profile: a file name's part
 
 
 @dataclass
 class RunResult:
     metrics: dict
     samples: list = field(default_factory=list)  # [(t, centres, u), ...]
+    extra: dict = field(default_factory=dict)  # name -> (coordinate, [(t, centres, values), ...])
     timeseries: list = field(default_factory=list)  # one dict per sample
     snapshots: list = field(default_factory=list)  # [(t, {field: array}), ...]
     traceback: str = ""
@@ -175,8 +178,9 @@ def simulate(cfg, progress=None, plugins: dict | None = None) -> RunResult:
         "n_steps": int(steps), "t_end": float(st.t if st is not None else 0.0), "dt": scheme.dt,
         "neighbor_rebuilds": st.stats["rebuilds"] if st is not None else 0,
     })
-    _finish(res, RunRecord(res.samples, plugins["viscosity"].nu, res.timeseries, st, plugins),
-            monitor)
+    profiles = {name: samples for name, (_, samples) in res.extra.items()}
+    _finish(res, RunRecord(res.samples, plugins["viscosity"].nu, res.timeseries, st, plugins,
+                           profiles), monitor)
     res.metrics.update(clock.metrics(nf * steps))  # the whole run, the measures included
     return res
 
@@ -311,6 +315,12 @@ def _record(st, scheme, res, U) -> dict:
     sample, row = _sample(st, scheme, U, res.probes)
     res.samples.append(sample)
     res.timeseries.append(row)
+    for name, (coord, centres, values) in st.scene.extra_profiles(st).items():
+        if not (PROFILE_NAME.fullmatch(name) and PROFILE_NAME.fullmatch(coord)) or \
+                len({"t", name, coord}) < 3:
+            raise ValueError(f"extra_profiles: {name!r} (coordinate {coord!r}): lower case "
+                             f"letters, digits and underscores, two names and neither 't'")
+        res.extra.setdefault(name, (coord, []))[1].append((st.t, centres, values))
     return row
 
 

@@ -435,3 +435,33 @@ def test_convergence_verdicts():
     assert convergence_verdict(dt, [1.455, 1.43, 1.363])["verdict"].startswith("approaches nu")
     assert convergence_verdict(dt, [1.163, 1.127, 1.156])["verdict"].startswith("no convergence")
     assert convergence_verdict([0.02], [1.0])["verdict"] == "too few finished runs"
+
+
+def test_cost_accuracy_key_shows_a_two_valued_switch_and_not_a_case_that_is_its_flow(
+        tmp_path, checked, monkeypatch):
+    """A number swept over two values (a shift on or off) tells series apart, so the key must
+    show it; a case that is one flow and nothing else is already the panel's title."""
+    from sphlab.study.spec import SpeedAccuracyFigure
+
+    rows = []
+    for scene, case, c0 in (("rayleigh", "ray", 1.0), ("taylor_green", "tg", 100.0)):
+        for k, (eos, shift) in enumerate([(e, s) for e in ("linear", "tait") for s in (1.0, 0.0)]):
+            rows.append({"case": case, "scene.name": scene, "scheme.name": "deltaplus",
+                         "scheme.eos": eos, "scheme.shift": shift, "status": "ok", "seed": 0,
+                         "loop_time_s": c0 * (1 + k), "nu_eff_ratio": 1 + 0.1 / (1 + k)})
+    df = pd.DataFrame(rows)
+    df["run_id"] = [f"r{i:03d}" for i in range(len(df))]
+    seen = {}
+    save = figs._save
+
+    def keep(fig, path):
+        seen["key"] = [t.get_text().strip() for leg in fig.legends for t in leg.get_texts()]
+        save(fig, path)
+
+    monkeypatch.setattr(figs, "_save", keep)
+    drawn = figs.speed_accuracy(df, ["scheme.eos", "scheme.shift"], SpeedAccuracyFigure(), tmp_path)
+    assert drawn and not checked["speed_accuracy.png"]
+    key = seen["key"]
+    assert "shift 0" in key and "shift 1" in key, key
+    assert not {"ray", "tg"} & set(key), key  # the panels name the flows
+    assert "ray" not in drawn[0][1].split("rayleigh: ", 1)[1].split(";")[0], drawn[0][1]

@@ -183,3 +183,60 @@ def test_taylor_green_initial_pressure_balances_the_vortex():
     assert np.allclose(adv_y, -(pn - ps) / (2 * h) / rho0, atol=1e-8)
     # the pressure is lowest at the vortex centres (kx, ky = 0, pi), where the flow turns
     assert np.isclose(float(fields(np.array([0.0]), np.array([0.0]))[2][0]), -rho0 / 2)
+
+
+class _CrossFlow(Rayleigh):
+    """Bins the cross-stream velocity v along x, a second profile beside u(y)."""
+
+    name = "cross_flow_test"
+
+    def extra_profiles(self, st):
+        return {"v": ("x", *self._bin_x(st, st.p.vy)), "speed": ("y", *self.profile(st))}
+
+    @staticmethod
+    def _bin_x(st, values):
+        x = st.p.x[: st.nf]
+        edges = np.linspace(x.min(), x.max() + 1e-9, 5)
+        idx = np.digitize(x, edges) - 1
+        sums, counts = np.bincount(idx, values[: st.nf], 4), np.bincount(idx, None, 4)
+        return 0.5 * (edges[1:] + edges[:-1]), sums / counts
+
+    def measure(self, run):
+        t, centres, v = run.profiles["v"][-1]
+        _, brute = self._bin_x(run.state, run.state.p.vy)  # the final state, binned again here
+        return {"seen_v_times": [s[0] for s in run.profiles["v"]],
+                "seen_v_err": float(np.abs(v - brute).max()), "seen_v_last_t": t,
+                "seen_speed_is_u": all(np.array_equal(a[2], b[2]) for a, b in
+                                       zip(run.profiles["speed"], run.samples))}
+
+
+class _BadlyNamed(Rayleigh):
+    def extra_profiles(self, st):
+        return {"V x": ("x", np.zeros(1), np.zeros(1))}
+
+
+def test_a_scene_gives_more_profiles_than_one_and_they_are_written(tmp_path):
+    """A second binned field at every sample reaches measure() (the last one equals the final
+    state binned independently) and the run's directory, column by column."""
+    import pandas as pd
+
+    from sphlab.config import to_dict
+    from sphlab.output import write_run
+
+    cfg = load_config("configs/rayleigh.yaml", [*SMALL, "run.monitor.max_noise=1.0"])
+    plugins = assemble(cfg)
+    plugins["scene"] = _CrossFlow(plugins["scene"].params)
+    res = simulate(cfg, plugins=plugins)
+    m = res.metrics
+    assert m["status"] == "ok", m["status_reason"]
+    assert m["seen_v_times"] == [s[0] for s in res.samples] and len(res.samples) == 5
+    assert m["seen_v_last_t"] == res.samples[-1][0] and m["seen_v_err"] == 0.0
+    assert m["seen_speed_is_u"]
+    write_run(tmp_path, to_dict(cfg), res, figures=False)
+    v = pd.read_csv(tmp_path / "profiles_v.csv")
+    assert list(v.columns) == ["t", "x", "v"] and len(v) == 4 * 5
+    assert np.allclose(v["v"].to_numpy()[-4:], res.extra["v"][1][-1][2], rtol=0, atol=1e-15)
+    assert list(pd.read_csv(tmp_path / "profiles_speed.csv").columns) == ["t", "y", "speed"]
+    plugins["scene"] = _BadlyNamed(plugins["scene"].params)
+    res = simulate(cfg, plugins=plugins)
+    assert res.metrics["status"] == "failed" and "'V x'" in res.metrics["status_reason"]

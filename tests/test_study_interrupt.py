@@ -52,9 +52,11 @@ def write_study(tmp_path, body: str, name="t") -> Path:
 
 
 def metrics_files(out: Path) -> dict:
-    """run id -> (mtime in ns, bytes) of every published metrics.json."""
+    """run id -> (mtime in ns, bytes) of every published metrics.json. pathlib's glob also
+    matches the hidden directories of runs in flight, which a worker renames away at any
+    moment: they are not published, and reading one would race with that rename."""
     return {p.parent.name: (p.stat().st_mtime_ns, p.read_bytes())
-            for p in (out / "runs").glob("*/metrics.json")}
+            for p in (out / "runs").glob("*/metrics.json") if not p.parent.name.startswith(".")}
 
 
 def partial_dirs(out: Path) -> list:

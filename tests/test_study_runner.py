@@ -330,3 +330,11 @@ def test_the_first_run_of_each_code_combination_goes_first():
     order = [j.id for j in compile_first(jobs)]
     assert order == ["r0", "r2", "r5", "r1", "r3", "r4"]
     assert sorted(order) == sorted(j.id for j in jobs)
+    # the firsts of one scheme and kernel (walls apart) in turn with another scheme's
+    def run(i, scheme, walls):
+        return Job(f"s{i}", {"kernel": {"name": "m4"}, "scheme": {"name": scheme},
+                             "wall_model": {"name": walls}}, Path(f"s{i}"))
+
+    jobs = [run(0, "dh", "full"), run(1, "dh", "normal_only"), run(2, "dh", "full"),
+            run(3, "wcsph", "full"), run(4, "wcsph", "normal_only"), run(5, "edac", "full")]
+    assert [j.id for j in compile_first(jobs)] == ["s0", "s3", "s5", "s1", "s4", "s2"]

@@ -223,3 +223,25 @@ def test_a_swept_section_names_the_leaves_its_values_set(tmp_path):
     """, tmp_path)
     assert sweep.swept_keys(pts) == ["scheme.dt", "orientation", "orientation.name",
                                      "orientation.follow"]
+
+
+def test_a_per_flow_metric_naming_a_scene_no_run_is_in_is_refused(tmp_path):
+    """A misspelt scene in speed_accuracy.metric would leave that flow's panel out silently."""
+    path = tmp_path / "s.yaml"
+    body = ("name: x\ncases:\n  - name: ray\n    base: {root}/configs/rayleigh.yaml\n"
+            "  - name: tg\n    base: {root}/configs/taylor_green.yaml\n"
+            "figures:\n  speed_accuracy:\n    cases: {cases}\n"
+            "    metric: {{rayleigh: nu_flux_ratio, {tg}: nu_eff_ratio}}\n")
+    root = Path.cwd()
+    path.write_text(body.format(root=root, cases="null", tg="taylor_gren"))
+    with pytest.raises(UserError) as exc:
+        sweep.load(path)
+    (problem,) = exc.value.problems
+    assert problem == (f"{path}:10: figures.speed_accuracy.metric: no run of the chart is in "
+                       "scene 'taylor_gren'; its scenes: rayleigh, taylor_green")
+    path.write_text(body.format(root=root, cases="[ray]", tg="taylor_green"))  # a case left out
+    with pytest.raises(UserError, match="scene 'taylor_green'; its scenes: rayleigh$"):
+        sweep.load(path)
+    path.write_text(body.format(root=root, cases="null", tg="taylor_green"))
+    _, runs = sweep.load(path)
+    assert {r.config["scene"]["name"] for r in runs} == {"rayleigh", "taylor_green"}

@@ -46,7 +46,8 @@ class RunRecord:
     :meth:`Scene.profile` at every sample); ``nu``: the viscosity operator's nu; ``timeseries``: one dict per sample (the run's
     diagnostics: t, kinetic energy, momenta, density error, ...); ``state``: the final State
     (particles, neighbour list, kernel tensors); ``plugins``: family -> the run's plugin
-    instances, with their resolved parameters (``plugins["scheme"].dt``, ...).
+    instances, with their resolved parameters (``plugins["scheme"].dt``, ...); ``profiles``:
+    the scene's :meth:`Scene.extra_profiles` by name, at the same times as ``samples``.
     """
 
     samples: list
@@ -54,6 +55,7 @@ class RunRecord:
     timeseries: list = field(default_factory=list)
     state: Any = None
     plugins: dict = field(default_factory=dict)
+    profiles: dict = field(default_factory=dict)  # name -> [(t, centres, values), ...]
 
     @property
     def times(self) -> np.ndarray:
@@ -177,6 +179,13 @@ class Scene(Plugin):
     def profile(self, st) -> tuple[np.ndarray, np.ndarray]:
         """Bin centres and the binned streamwise (or azimuthal) velocity of the fluid."""
         raise NotImplementedError
+
+    def extra_profiles(self, st) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
+        """Further binned fields of the fluid at each sample, by name (lower case, digits and
+        underscores): (coordinate, bin centres, values), such as the cross-stream velocity
+        v(x). They reach :meth:`measure` as ``run.profiles[name]`` = [(t, centres, values),
+        ...] and a run's directory as profiles_<name>.csv. Default: none."""
+        return {}
 
     def shear_axes(self, x: np.ndarray, y: np.ndarray) -> tuple:
         """(sx, sy, ex, ey) at each (x, y): unit vectors of the flow's shear direction s and of

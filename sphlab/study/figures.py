@@ -335,17 +335,17 @@ def _front_panel(ax, sub: pd.DataFrame, series, groups, numeric_axes) -> list[st
         pts = part.loc[part.index.intersection(sub.index)]
         if pts.empty:
             continue
-        h = ax.scatter(pts["_cost"], pts["_err"].clip(lower=1e-6), s=18, label=lab,
+        h = ax.scatter(pts["_cost"], pts["_err"].clip(lower=1e-6), s=30, label=lab,
                        color=style["color"], marker=style["marker"],
                        facecolors="none" if style.get("mfc") == "none" else style["color"])
         h._series = True
     front = pareto_front(sub["_cost"].to_numpy(), sub["_err"].to_numpy())
     fc, fe = sub["_cost"].to_numpy()[front], sub["_err"].clip(lower=1e-6).to_numpy()[front]
     ax.step(fc, fe, where="post", color="k", lw=1)
-    ax.scatter(fc, fe, s=70, facecolors="none", edgecolors="k", label="Pareto front (numbered)")
+    ax.scatter(fc, fe, s=130, facecolors="none", edgecolors="k", label="Pareto front (numbered)")
     for k, (c, e) in enumerate(zip(fc, fe), 1):  # numbers, named in the caption
         # alternately above-right and below-left: neighbours on a steep front do not overlap
-        ax.annotate(str(k), (c, e), xytext=(5, 3) if k % 2 else (-10, -11),
+        ax.annotate(str(k), (c, e), xytext=(7, 5) if k % 2 else (-12, -14),
                     textcoords="offset points", fontsize=7)
     ax.set_xscale("log")
     ax.set_yscale("log")
@@ -379,10 +379,12 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     ok = cost_and_error(df, opts)
     if ok.empty:
         return []
-    numeric_axes = _numeric_axes(ok, swept)
+    # A number with two values is a switch (a shift on or off), which the key must show; a
+    # longer axis (dx, N, f) runs along a series and is named on the front.
+    numeric_axes = [k for k in _numeric_axes(ok, swept) if ok[k].nunique(dropna=False) > 2]
     groups = series_columns(ok, swept, exclude=("seed", "scene.name") + tuple(numeric_axes))
-    if "scheme.name" in groups and "case" in groups:  # a series per scheme and plugins
-        groups.remove("case")
+    if "case" in groups and ("scheme.name" in groups or _case_is_flow(ok)):
+        groups.remove("case")  # a series per scheme and plugins; a flow's case is its panel
     parts, cols = _series_labels(ok, groups)
     firsts = pd.DataFrame([sub.iloc[0] for _, sub in parts]) if parts else ok.head(0)
     enc = Encoding(firsts, cols, colour="scheme.name") if groups else Encoding(firsts, [])
@@ -413,6 +415,14 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
                                    f"flow; circled: that flow's Pareto front (no run of the flow "
                                    f"is both cheaper and more accurate), cheapest first: "
                                    f"{'; '.join(fronts)}")]
+
+
+def _case_is_flow(df: pd.DataFrame) -> bool:
+    """Each case one flow and each flow one case: the panel titles already name the cases."""
+    if "scene.name" not in df.columns or df["scene.name"].nunique() < 2:
+        return False
+    pairs = df[["case", "scene.name"]].astype(str).drop_duplicates()
+    return pairs["case"].is_unique and pairs["scene.name"].is_unique
 
 
 def _front_names(front: pd.DataFrame, groups: list[str], numeric_axes: list[str]) -> list[str]:

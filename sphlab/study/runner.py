@@ -115,16 +115,28 @@ def _code_key(config: dict, prefix: str = "") -> tuple:
     return tuple(out)
 
 
+def _family(config: dict) -> tuple:
+    """What most of a run's compiled code depends on: two runs of one scheme and kernel that
+    differ in a wall model still share most of their loops."""
+    return tuple(config.get(k, {}).get("name") for k in ("scheme", "kernel"))
+
+
 def compile_first(jobs: list[Job]) -> list[Job]:
-    """The jobs with the first of each code combination ahead of the rest (each group in
-    study order): the workers then compile different code side by side, instead of two
-    workers compiling the same loops at once, and the rest start from a warm cache."""
-    seen, first, rest = set(), [], []
+    """The jobs with the first of each code combination ahead of the rest, the firsts taken
+    in turn from each scheme and kernel (each group in study order): the workers then compile
+    different code side by side, instead of two workers compiling the same loops at once,
+    and the rest start from a warm cache."""
+    seen, firsts, rest = set(), {}, []
     for job in jobs:
         key = _code_key(job.config)
-        (rest if key in seen else first).append(job)
+        if key in seen:
+            rest.append(job)
+        else:
+            firsts.setdefault(_family(job.config), []).append(job)
         seen.add(key)
-    return first + rest
+    queues = list(firsts.values())
+    in_turn = [q[i] for i in range(max(map(len, queues), default=0)) for q in queues if i < len(q)]
+    return in_turn + rest
 
 
 def run_study(study_path, out=None, executor=None, workers=None, scheduler=None, cli_set=(),

@@ -192,4 +192,23 @@ def load(study_path: str | Path, cli_set: list[str] = (),
 
     study, lines = load_study(study_path)
     check_count(study, str(study_path), max_runs)
-    return study, resolve(expand(study, lines, cli_set), study_path)
+    runs = resolve(expand(study, lines, cli_set), study_path)
+    check_panel_scenes(study, runs, str(study_path), lines)
+    return study, runs
+
+
+def check_panel_scenes(study: Study, runs: list[Run], source: str, lines: dict) -> None:
+    """A per-flow metric names scenes; one that no run of the chart's cases is in (a typo)
+    would drop its panel without a word, so it is refused here, with the study's scenes."""
+    opts = study.figures.speed_accuracy
+    if opts is None or not isinstance(opts.metric, dict):
+        return
+    drawn = {r.config["scene"]["name"] for r in runs
+             if opts.cases is None or r.point.case in opts.cases}
+    unknown = sorted(set(opts.metric) - drawn)
+    if unknown:
+        key = ("figures", "speed_accuracy", "metric")
+        where = f"{source}:{lines[key]}" if key in lines else source
+        raise UserError(f"{where}: figures.speed_accuracy.metric: no run of the chart is in "
+                        f"scene {', '.join(map(repr, unknown))}; its scenes: "
+                        f"{', '.join(sorted(drawn))}")
