@@ -85,8 +85,8 @@ cases:
       kernel: [{name: m4}, {name: elliptic, f: 0.6, h: 1.3}]
       scheme.dt: [0.02, 0.015]
 
-metrics: [nu_eff_ratio, nu_flux_ratio, nu_delta_ratio, loop_time_s, particle_steps_per_s,
-          n_particles, n_steps]
+metrics: [nu_eff_ratio, nu_flux_ratio, nu_delta_ratio, operator_moment, nu_scheme_excess,
+          nu_flux_scheme_excess, loop_time_s, particle_steps_per_s, n_particles, n_steps]
 figures:
   speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
   nu_eff_vs_f: {x: scene.dx, missing_x: 1.0}

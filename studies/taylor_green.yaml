@@ -4,7 +4,7 @@
 #
 #   sphlab study studies/taylor_green.yaml --out results/taylor_green
 #
-# 8 runs; docs/taylor_green/ and docs/results.md ("Taylor-Green").
+# 11 runs; docs/taylor_green/ and docs/results.md ("Taylor-Green").
 name: taylor_green
 description: >
   nu_eff / nu from the decay rate of the Taylor-Green vortex's amplitude after one eddy
@@ -53,8 +53,9 @@ cases:
   - name: tvf_m4
     base: configs/taylor_green_tvf.yaml
 
-metrics: [nu_eff_ratio, nu_excess, amplitude_loss_early, amplitude_intercept, decay_fit_rms,
-          mode_rms, psi6_final, loop_time_s, particle_steps_per_s]
+metrics: [nu_eff_ratio, nu_excess, operator_moment, nu_scheme_excess, amplitude_loss_early,
+          amplitude_intercept, decay_fit_rms, mode_rms, psi6_final, loop_time_s,
+          particle_steps_per_s]
 figures:
   speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
   profiles: {}

@@ -440,7 +440,8 @@ def test_convergence_verdicts():
 def test_cost_accuracy_key_shows_a_two_valued_switch_and_not_a_case_that_is_its_flow(
         tmp_path, checked, monkeypatch):
     """A number swept over two values (a shift on or off) tells series apart, so the key must
-    show it; a case that is one flow and nothing else is already the panel's title."""
+    show it; a case that is one flow and nothing else is already the panel's title, and a
+    case the other columns do not name keeps its entry."""
     from sphlab.study.spec import SpeedAccuracyFigure
 
     rows = []
@@ -465,3 +466,9 @@ def test_cost_accuracy_key_shows_a_two_valued_switch_and_not_a_case_that_is_its_
     assert "shift 0" in key and "shift 1" in key, key
     assert not {"ray", "tg"} & set(key), key  # the panels name the flows
     assert "ray" not in drawn[0][1].split("rayleigh: ", 1)[1].split(";")[0], drawn[0][1]
+    # two cases of one flow that differ in what no column shows (a kernel.h set per case)
+    # keep their names in the key, or their runs would look alike
+    df.loc[df["case"] == "tg", "case"] = ["tg_h1", "tg_h13", "tg_h1", "tg_h13"]
+    df.loc[df["case"].str.startswith("tg"), "scheme.shift"] = 1.0
+    figs.speed_accuracy(df, ["scheme.eos", "scheme.shift"], SpeedAccuracyFigure(), tmp_path)
+    assert {"tg_h1", "tg_h13"} <= set(seen["key"]), seen["key"]

@@ -383,8 +383,8 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
     # longer axis (dx, N, f) runs along a series and is named on the front.
     numeric_axes = [k for k in _numeric_axes(ok, swept) if ok[k].nunique(dropna=False) > 2]
     groups = series_columns(ok, swept, exclude=("seed", "scene.name") + tuple(numeric_axes))
-    if "case" in groups and ("scheme.name" in groups or _case_is_flow(ok)):
-        groups.remove("case")  # a series per scheme and plugins; a flow's case is its panel
+    if "case" in groups and _case_told_apart(ok, groups):
+        groups.remove("case")  # a series per scheme and plugins, where they name the case
     parts, cols = _series_labels(ok, groups)
     firsts = pd.DataFrame([sub.iloc[0] for _, sub in parts]) if parts else ok.head(0)
     enc = Encoding(firsts, cols, colour="scheme.name") if groups else Encoding(firsts, [])
@@ -417,12 +417,14 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
                                    f"{'; '.join(fronts)}")]
 
 
-def _case_is_flow(df: pd.DataFrame) -> bool:
-    """Each case one flow and each flow one case: the panel titles already name the cases."""
-    if "scene.name" not in df.columns or df["scene.name"].nunique() < 2:
+def _case_told_apart(df: pd.DataFrame, groups: list[str]) -> bool:
+    """Whether the other series columns and the panel's flow name every case: a case that sets
+    what no column shows (a kernel.h of 1.3) keeps its own entry in the key."""
+    rest = [g for g in groups if g != "case"] + (["scene.name"] if "scene.name" in df else [])
+    if not rest:
         return False
-    pairs = df[["case", "scene.name"]].astype(str).drop_duplicates()
-    return pairs["case"].is_unique and pairs["scene.name"].is_unique
+    combos = df[rest + ["case"]].astype(str).drop_duplicates()
+    return not combos.duplicated(subset=rest).any()
 
 
 def _front_names(front: pd.DataFrame, groups: list[str], numeric_axes: list[str]) -> list[str]:
