@@ -3,10 +3,9 @@
 #
 #   sphlab study studies/speed_accuracy.yaml --out results/speed_accuracy
 #
-# 30 runs: the circular kernel, the elliptic one at h = 1.3 dx, WCSPH and projection ISPH
-# (dx = 0.5 has 4 times the particles and twice the steps of dx = 1). The 26 runs before
-# projection ISPH: 1.5 minutes on 2 cores (0.2.0); its 4 add about 6 minutes of run time
-# (measured singly: 25, 94, 173 s and about 100 s); docs/speed_accuracy/
+# 34 runs: the circular kernel, the elliptic one at h = 1.3 dx, WCSPH, projection ISPH, edac
+# and tvf (dx = 0.5 has 4 times the particles and twice the steps of dx = 1): 11.1 minutes on
+# 2 cores (0.8.0, warm caches); docs/speed_accuracy/
 # Resolution: the particle spacing dx, with the smoothing length h = dx (the paper's h / dx = 1)
 # and the time step in proportion (dt = 0.25 dx: the same CFL number U dt / dx); lengths stay in
 # units of the paper's h, so the physical problem (channel height, nu) does not change.

@@ -8,8 +8,9 @@
 name: taylor_green
 description: >
   nu_eff / nu from the decay rate of the Taylor-Green vortex's amplitude after one eddy
-  turnover, and the amplitude lost in that first turnover, for density homogenisation and WCSPH,
-  circular and elliptic kernels (f = 0.6 at h = 1.3 spacings, and at h = spacing).
+  turnover, the start-up transient (intercept) and the viscous operator's own zero, for density
+  homogenisation and WCSPH with circular and elliptic kernels (f = 0.6 at h = 1.3 spacings, and
+  at h = spacing), edac and tvf.
 
 set:
   run.snapshots: 1
