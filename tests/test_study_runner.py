@@ -338,3 +338,7 @@ def test_the_first_run_of_each_code_combination_goes_first():
     jobs = [run(0, "dh", "full"), run(1, "dh", "normal_only"), run(2, "dh", "full"),
             run(3, "wcsph", "full"), run(4, "wcsph", "normal_only"), run(5, "edac", "full")]
     assert [j.id for j in compile_first(jobs)] == ["s0", "s3", "s5", "s1", "s4", "s2"]
+    # and the longest of a scheme's firsts (t_end / dt) ahead of its shorter ones
+    jobs[1].config["run"] = {"t_end": 100.0}
+    jobs[1].config["scheme"]["dt"] = 0.05
+    assert [j.id for j in compile_first(jobs)] == ["s1", "s3", "s5", "s0", "s4", "s2"]

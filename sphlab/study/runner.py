@@ -12,6 +12,7 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import UserError
+from ..registry import registry
 from ..progress import ProgressBar
 from . import sweep
 from .cluster import load_cluster_spec
@@ -123,7 +124,8 @@ def _family(config: dict) -> tuple:
 
 def compile_first(jobs: list[Job]) -> list[Job]:
     """The jobs with the first of each code combination ahead of the rest, the firsts taken
-    in turn from each scheme and kernel (each group in study order): the workers then compile
+    in turn from each scheme and kernel (longest first within each, the rest in study order):
+    the workers then compile
     different code side by side, instead of two workers compiling the same loops at once,
     and the rest start from a warm cache."""
     seen, firsts, rest = set(), {}, []
@@ -134,9 +136,21 @@ def compile_first(jobs: list[Job]) -> list[Job]:
         else:
             firsts.setdefault(_family(job.config), []).append(job)
         seen.add(key)
-    queues = list(firsts.values())
+    queues = [sorted(q, key=_steps, reverse=True) for q in firsts.values()]
     in_turn = [q[i] for i in range(max(map(len, queues), default=0)) for q in queues if i < len(q)]
     return in_turn + rest
+
+
+def _steps(job: Job) -> float:
+    """A run's time steps, t_end / dt, the scene's default duration where the config leaves
+    it out (a guess where the scene sets it from nu): the longest run of a family starts
+    first, not last (the paper's parabolic channel, 48000 steps, ended the study when it
+    started thirteenth)."""
+    t_end, dt = job.config.get("run", {}).get("t_end"), job.config.get("scheme", {}).get("dt")
+    if not t_end:
+        scene = registry("scene").entries.get(job.config.get("scene", {}).get("name"))
+        t_end = getattr(scene.cls, "default_t_end", 0.0) if scene else 0.0
+    return t_end / dt if t_end and dt else 0.0
 
 
 def run_study(study_path, out=None, executor=None, workers=None, scheduler=None, cli_set=(),
