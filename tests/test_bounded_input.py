@@ -12,6 +12,7 @@ wherever it was cloned, a 0700 home included.
 
 from __future__ import annotations
 
+import functools
 import os
 import resource
 import shutil
@@ -28,7 +29,7 @@ from sphlab.errors import UserError
 
 ROOT = Path(__file__).resolve().parents[1]
 SPHLAB = Path(sys.executable).with_name("sphlab")
-LIMIT_S = 5.0
+LIMIT_S = 5.0  # at least; twice the CPU of a valid config's validation where that is more
 # util-linux's setpriv with empty bounding and inheritable sets: root keeps its uid (and so its
 # way into the checkout) but loses CAP_DAC_OVERRIDE, so permission bits apply to it as to a user
 DROP_CAPABILITIES = ([shutil.which("setpriv") or "setpriv", "--bounding-set=-all",
@@ -50,13 +51,22 @@ def _children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
+@functools.cache
+def limit_s() -> float:
+    """The CPU a refusal may take: twice what sphlab's start and a valid config's validation
+    take on this machine (cold bytecode, a first numba cache load), and never under LIMIT_S."""
+    rc, err, seconds = sphlab("validate", ROOT / "configs" / "rayleigh.yaml")
+    assert rc == 0, err
+    return max(LIMIT_S, 2.0 * seconds)
+
+
 def one_error(rc, err, seconds) -> str:
     assert rc == 2, err
     assert "Traceback" not in err, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: "), err
     assert len(lines[0]) < 400, lines[0]  # no repr of an unbounded value
-    assert seconds < LIMIT_S, f"{seconds:.1f} s: {err}"
+    assert seconds < limit_s(), f"{seconds:.1f} s (bound {limit_s():.1f} s): {err}"
     return lines[0]
 
 
