@@ -12,8 +12,8 @@ from pathlib import Path
 
 from .. import __version__
 from ..errors import UserError
-from ..registry import registry
 from ..progress import ProgressBar
+from ..registry import registry
 from . import sweep
 from .cluster import load_cluster_spec
 from .executors import Job, execute, make_executor
@@ -125,9 +125,8 @@ def _family(config: dict) -> tuple:
 def compile_first(jobs: list[Job]) -> list[Job]:
     """The jobs with the first of each code combination ahead of the rest, the firsts taken
     in turn from each scheme and kernel (longest first within each, the rest in study order):
-    the workers then compile
-    different code side by side, instead of two workers compiling the same loops at once,
-    and the rest start from a warm cache."""
+    the workers then compile different code side by side, instead of two workers compiling
+    the same loops at once, and the rest start from a warm cache."""
     seen, firsts, rest = set(), {}, []
     for job in jobs:
         key = _code_key(job.config)
