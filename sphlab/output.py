@@ -125,9 +125,9 @@ def write_run(out_dir, cfg: dict, res, figures: bool = True) -> None:
     coord = scene_cls.profile_coord
     prof = profiles_frame(res.samples, coord)
     atomic_write(out / "profiles.csv", prof.to_csv(index=False))
-    for name, (coord, samples) in res.extra.items():
+    for name, (along, samples) in res.extra.items():
         atomic_write(out / f"profiles_{name}.csv",
-                     profiles_frame(samples, coord, name).to_csv(index=False))
+                     profiles_frame(samples, along, name).to_csv(index=False))
     atomic_write(out / "timeseries.csv", pd.DataFrame(res.timeseries).to_csv(index=False))
     write_snapshots(out / "snapshots", res.snapshots)
     if res.traceback:

@@ -315,7 +315,12 @@ def _record(st, scheme, res, U) -> dict:
     sample, row = _sample(st, scheme, U, res.probes)
     res.samples.append(sample)
     res.timeseries.append(row)
-    for name, (coord, centres, values) in st.scene.extra_profiles(st).items():
+    extra = st.scene.extra_profiles(st)
+    named = {name: coord for name, (coord, _, _) in extra.items()}
+    if len(res.samples) > 1 and named != {name: c for name, (c, _) in res.extra.items()}:
+        raise ValueError(f"extra_profiles: {named} at t = {st.t:g}, not the names and "
+                         f"coordinates of the first sample: one profile per name at every sample")
+    for name, (coord, centres, values) in extra.items():
         if not (PROFILE_NAME.fullmatch(name) and PROFILE_NAME.fullmatch(coord)) or \
                 len({"t", name, coord}) < 3:
             raise ValueError(f"extra_profiles: {name!r} (coordinate {coord!r}): lower case "

@@ -215,7 +215,14 @@ class _BadlyNamed(Rayleigh):
         return {"V x": ("x", np.zeros(1), np.zeros(1))}
 
 
-def test_a_scene_gives_more_profiles_than_one_and_they_are_written(tmp_path):
+class _Fickle(Rayleigh):
+    """A second profile from the second sample on: its list would be shorter than samples."""
+
+    def extra_profiles(self, st):
+        return {"v": ("x", np.zeros(1), np.zeros(1))} if st.t > 0 else {}
+
+
+def test_a_scene_gives_more_profiles_than_one_and_they_are_written(tmp_path, monkeypatch):
     """A second binned field at every sample reaches measure() (the last one equals the final
     state binned independently) and the run's directory, column by column."""
     import pandas as pd
@@ -232,7 +239,11 @@ def test_a_scene_gives_more_profiles_than_one_and_they_are_written(tmp_path):
     assert m["seen_v_times"] == [s[0] for s in res.samples] and len(res.samples) == 5
     assert m["seen_v_last_t"] == res.samples[-1][0] and m["seen_v_err"] == 0.0
     assert m["seen_speed_is_u"]
-    write_run(tmp_path, to_dict(cfg), res, figures=False)
+    drawn = {}
+    monkeypatch.setattr("sphlab.figures.profile_evolution",
+                        lambda path, samples, cfg, metrics, coord: drawn.update(coord=coord))
+    write_run(tmp_path, to_dict(cfg), res, figures=True)
+    assert drawn == {"coord": "y"}  # the scene's own profile figure, not the last extra's axis
     v = pd.read_csv(tmp_path / "profiles_v.csv")
     assert list(v.columns) == ["t", "x", "v"] and len(v) == 4 * 5
     assert np.allclose(v["v"].to_numpy()[-4:], res.extra["v"][1][-1][2], rtol=0, atol=1e-15)
@@ -240,3 +251,6 @@ def test_a_scene_gives_more_profiles_than_one_and_they_are_written(tmp_path):
     plugins["scene"] = _BadlyNamed(plugins["scene"].params)
     res = simulate(cfg, plugins=plugins)
     assert res.metrics["status"] == "failed" and "'V x'" in res.metrics["status_reason"]
+    plugins["scene"] = _Fickle(plugins["scene"].params)
+    res = simulate(cfg, plugins=plugins)
+    assert res.metrics["status"] == "failed" and "first sample" in res.metrics["status_reason"]

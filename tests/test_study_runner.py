@@ -342,3 +342,17 @@ def test_the_first_run_of_each_code_combination_goes_first():
     jobs[1].config["run"] = {"t_end": 100.0}
     jobs[1].config["scheme"]["dt"] = 0.05
     assert [j.id for j in compile_first(jobs)] == ["s1", "s3", "s5", "s0", "s4", "s2"]
+
+
+def test_a_run_without_t_end_is_timed_by_its_scenes_default_duration():
+    """The paper's channel runs leave t_end to the scene: its default duration (the parabolic
+    channel's 2400, 48000 steps at dt = 0.05) puts it ahead of a shorter run of its scheme."""
+    from sphlab.study.executors import Job
+    from sphlab.study.runner import compile_first
+
+    def run(i, scene, run_section):
+        return Job(f"p{i}", {"scene": {"name": scene}, "scheme": {"name": "dh", "dt": 0.05},
+                             "kernel": {"name": "m4"}, "run": run_section}, Path(f"p{i}"))
+
+    jobs = [run(0, "rayleigh", {"t_end": 250.0}), run(1, "parabolic_channel", {"t_end": None})]
+    assert [j.id for j in compile_first(jobs)] == ["p1", "p0"]

@@ -211,4 +211,4 @@ def check_panel_scenes(study: Study, runs: list[Run], source: str, lines: dict) 
         where = f"{source}:{lines[key]}" if key in lines else source
         raise UserError(f"{where}: figures.speed_accuracy.metric: no run of the chart is in "
                         f"scene {', '.join(map(repr, unknown))}; its scenes: "
-                        f"{', '.join(sorted(drawn))}")
+                        f"{', '.join(sorted(drawn)) or '(none)'}")
