@@ -37,6 +37,11 @@ DROP_CAPABILITIES = ([shutil.which("setpriv") or "setpriv", "--bounding-set=-all
 
 
 def sphlab(*args, cwd=None, unprivileged=False, timeout=60) -> tuple[int, str, float]:
+    limit_s()  # the valid baseline first: it also loads (or compiles) what the refusals load
+    return _timed(*args, cwd=cwd, unprivileged=unprivileged, timeout=timeout)
+
+
+def _timed(*args, cwd=None, unprivileged=False, timeout=60) -> tuple[int, str, float]:
     env = dict(os.environ, SPHLAB_KEEP_CACHE="1")
     prefix = DROP_CAPABILITIES if unprivileged else []
     t0 = _children_cpu()
@@ -53,9 +58,13 @@ def _children_cpu() -> float:
 
 @functools.cache
 def limit_s() -> float:
-    """The CPU a refusal may take: twice what sphlab's start and a valid config's validation
-    take on this machine (cold bytecode, a first numba cache load), and never under LIMIT_S."""
-    rc, err, seconds = sphlab("validate", ROOT / "configs" / "rayleigh.yaml")
+    """The CPU a refusal may take: twice what a valid study's whole validation takes on this
+    machine (sphlab's start with cold bytecode, a first numba cache load, every run of
+    studies/quick.yaml assembled: more than any refusal needs), never under LIMIT_S. It runs
+    before the first refusal of each test process, so that none pays a first compile."""
+    with tempfile.TemporaryDirectory() as tmp:
+        rc, err, seconds = _timed("study", ROOT / "studies" / "quick.yaml", "--dry-run",
+                                  "--out", Path(tmp) / "dry")
     assert rc == 0, err
     return max(LIMIT_S, 2.0 * seconds)
 
