@@ -899,6 +899,10 @@ def _bench(args) -> int:
     out = Path(args.json) if args.json else None
     if out is not None and not out.parent.is_dir():  # before minutes of measuring, not after
         raise UserError(f"--json {args.json}: no such directory {str(out.parent)!r}")
+    if getattr(args, "versus", None):
+        from .bench_versus import versus_main
+
+        return versus_main(args.versus, quick, out)
     if _load() > 1.0:
         notes.append(f"load average {_load()} at the start: other processes share the cores, "
                      "so every figure is slower than on an idle machine (the ratios less so)")

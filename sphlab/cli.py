@@ -360,6 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("bench", help="measure speed against a C reference")
     s.add_argument("--quick", action="store_true", help="small sizes only")
     s.add_argument("--json", metavar="FILE", help="write the cases as JSON")
+    s.add_argument("--versus", metavar="PYTHON",
+                   help="instead: every scheme's step here against the sphlab installed for "
+                        "PYTHON (say an older release's venv), alternating, one thread")
     s.set_defaults(func=_cmd_bench)
 
     s = sub.add_parser("cache", help="show (or --clear) the compiled-code caches")

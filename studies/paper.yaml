@@ -83,6 +83,10 @@ metrics: [nu_delta_ratio, nu_eff_ratio, wall_offset, nu_eff_ratio_fixed_offset, 
           angular_momentum_rel_drift, psi6_final, corrector_mach]
 figures:
   nu_eff_vs_f: {x: kernel.f, cases: [rayleigh, rayleigh_f]}
-  speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
+  # Against the exact answer, and against each run's own viscous operator (the scheme's own
+  # numerical viscosity: speed_accuracy_2.png).
+  speed_accuracy:
+    - {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
+    - {cost: loop_time_s, metric: nu_eff_ratio, target: operator_moment}
   stability_map: {x: kernel.f, y: orientation.name}
   profiles: {max_series: 9}

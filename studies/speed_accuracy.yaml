@@ -87,6 +87,8 @@ cases:
 metrics: [nu_eff_ratio, nu_flux_ratio, nu_delta_ratio, operator_moment, nu_scheme_excess,
           nu_flux_scheme_excess, loop_time_s, particle_steps_per_s, n_particles, n_steps]
 figures:
-  speed_accuracy: {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
+  speed_accuracy:   # against the exact answer, and against each run's own viscous operator
+    - {cost: loop_time_s, metric: nu_eff_ratio, target: 1.0}
+    - {cost: loop_time_s, metric: nu_eff_ratio, target: operator_moment}
   nu_eff_vs_f: {x: scene.dx, missing_x: 1.0}
   stability_map: {x: scene.dx, y: scheme.iterations}

@@ -334,6 +334,33 @@ def test_cost_accuracy_chart_takes_each_flows_own_metric(tmp_path, checked, monk
     assert "taylor_green: cost = loop_time_s, error = |nu_eff_ratio - 1|" in section
 
 
+def test_cost_accuracy_chart_measured_from_each_runs_own_zero(tmp_path, checked):
+    """target: a column is each run's own zero (the viscous operator's moment M), so the error
+    is |nu_eff / nu - M|, not |nu_eff / nu - 1|; a second chart beside the first (the exact
+    answer) is its own file, caption and report section."""
+    from sphlab.study.report import _speed_section
+    from sphlab.study.spec import Study
+
+    df = _two_flow_table()
+    df["operator_moment"] = np.linspace(0.96, 1.08, len(df))
+    study = Study.model_validate({"name": "t", "base": "x.yaml", "figures": {"speed_accuracy": [
+        {"target": 1.0}, {"target": "operator_moment"}]}})
+    exact, own = study.figures.speed_accuracy
+    drawn = figs.speed_accuracy(df, ["scheme.dt"], own, tmp_path, "speed_accuracy_2.png")
+    assert [f for f, _ in drawn] == ["speed_accuracy_2.png"] and not checked["speed_accuracy_2.png"]
+    assert "|nu_eff_ratio - operator_moment|" in drawn[0][1]
+    err = figs.cost_and_error(df, own).sort_values("run_id")["_err"].to_numpy()
+    np.testing.assert_allclose(err, (df["nu_eff_ratio"] - df["operator_moment"]).abs())
+    assert not np.allclose(err, figs.cost_and_error(df, exact).sort_values("run_id")["_err"])
+    section = "\n".join(_speed_section(df, ["scheme.dt"], study))
+    assert section.count("## Pareto front") == 2
+    assert "rayleigh: cost = loop_time_s, error = |nu_eff_ratio - operator_moment|" in section
+    assert "rayleigh: cost = loop_time_s, error = |nu_eff_ratio - 1|" in section
+    with pytest.raises(ValueError, match="a number or a column name"):
+        Study.model_validate({"name": "t", "base": "x.yaml",
+                              "figures": {"speed_accuracy": {"target": " "}}})
+
+
 def _convergence_table() -> pd.DataFrame:
     """A synthetic convergence study: two flows, three schemes, a dt sweep at dx = 1 and a dx
     sweep with dt and h zipped to it; each flow's values in a range of its own, so that a

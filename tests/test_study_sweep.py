@@ -245,3 +245,11 @@ def test_a_per_flow_metric_naming_a_scene_no_run_is_in_is_refused(tmp_path):
     path.write_text(body.format(root=root, cases="null", tg="taylor_green"))
     _, runs = sweep.load(path)
     assert {r.config["scene"]["name"] for r in runs} == {"rayleigh", "taylor_green"}
+    charts = ("name: x\ncases:\n  - name: ray\n    base: {root}/configs/rayleigh.yaml\n"
+              "figures:\n  speed_accuracy:\n    - {{target: 1.0}}\n"
+              "    - target: operator_moment\n      metric: {{raylegh: nu_flux_ratio}}\n")
+    path.write_text(charts.format(root=root))  # the second of two charts, at its own line
+    with pytest.raises(UserError) as exc:
+        sweep.load(path)
+    assert exc.value.problems == [f"{path}:9: figures.speed_accuracy.metric: no run of the "
+                                  "chart is in scene 'raylegh'; its scenes: rayleigh"]

@@ -2,7 +2,8 @@
 
     nu_eff_vs_f.png      effective viscosity nu_eff / nu against f, one line per kernel, wall
                          model and orientation strategy (paper Sec. 3.3)
-    speed_accuracy.png   cost against error |metric - target|, the Pareto front marked
+    speed_accuracy.png   cost against error |metric - target| (target: a number or each run's
+                         own zero), the Pareto front marked (speed_accuracy_2.png, ... for more)
     stability_map.png    run status over two swept parameters (stability_map_2.png, ... for more)
     convergence_<x>_<metric>.png
                          nu_eff / nu against dt or dx per scheme, one column of panels per
@@ -369,11 +370,14 @@ def cost_and_error(df: pd.DataFrame, opts) -> pd.DataFrame:
     for name in opts.metrics():
         rows = ok["_metric"] == name
         if name in ok.columns and rows.any():
-            ok.loc[rows, "_err"] = (numeric(ok.loc[rows], name) - opts.target).abs()
+            zero = numeric(ok.loc[rows], opts.target) if isinstance(opts.target, str) \
+                else opts.target
+            ok.loc[rows, "_err"] = (numeric(ok.loc[rows], name) - zero).abs()
     return ok[np.isfinite(ok["_cost"]) & np.isfinite(ok["_err"]) & (ok["_cost"] > 0)]
 
 
-def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
+def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path,
+                   name: str = "speed_accuracy.png") -> list:
     """Cost against error, one panel per flow with its own front: an error on one flow says
     nothing about an error on another, so no front may rank runs of two flows."""
     ok = cost_and_error(df, opts)
@@ -405,16 +409,15 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path) -> list:
         if scene:
             ax.set_title(scene, fontsize=9)
         ax.set_xlabel(readable(opts.cost), fontsize=8)
-        ax.set_ylabel(f"error |{sub['_metric'].iloc[0]} - {opts.target:g}|", fontsize=8)
+        ax.set_ylabel(f"error |{sub['_metric'].iloc[0]} - {opts.target_name()}|", fontsize=8)
         panels.append((ax, series))
     _key_legend(fig, panels, enc)
-    _save(fig, out / "speed_accuracy.png")
+    _save(fig, out / name)
     metric = " or ".join(opts.metrics())
-    return [("speed_accuracy.png", f"{readable(opts.cost)} against |{metric} - "
-                                   f"{opts.target:g}| for the runs that finished, one panel per "
-                                   f"flow; circled: that flow's Pareto front (no run of the flow "
-                                   f"is both cheaper and more accurate), cheapest first: "
-                                   f"{'; '.join(fronts)}")]
+    return [(name, f"{readable(opts.cost)} against |{metric} - "
+                   f"{opts.target_name()}| for the runs that finished, one panel per flow; "
+                   f"circled: that flow's Pareto front (no run of the flow is both cheaper "
+                   f"and more accurate), cheapest first: {'; '.join(fronts)}")]
 
 
 def _case_told_apart(df: pd.DataFrame, groups: list[str]) -> bool:
@@ -952,8 +955,11 @@ def fig13(store, df, swept, opts, out, x: str = "kernel.f"):
 def draw_all(store, df: pd.DataFrame, swept: list, figures, out: Path) -> tuple[list, list]:
     """Every figure the study asks for and has data for: ([(file, caption)], [problems])."""
     drawn, problems = [], []
-    jobs = [("nu_eff_vs_f", figures.nu_eff_vs_f, lambda o: nu_eff_vs_f(df, swept, o, out)),
-            ("speed_accuracy", figures.speed_accuracy, lambda o: speed_accuracy(df, swept, o, out))]
+    jobs = [("nu_eff_vs_f", figures.nu_eff_vs_f, lambda o: nu_eff_vs_f(df, swept, o, out))]
+    for k, opts in enumerate(figures.speed_accuracy or []):
+        name = "speed_accuracy.png" if k == 0 else f"speed_accuracy_{k + 1}.png"
+        jobs.append(("speed_accuracy", opts,
+                     lambda o, name=name: speed_accuracy(df, swept, o, out, name)))
     for k, opts in enumerate(figures.stability_map or []):
         name = "stability_map.png" if k == 0 else f"stability_map_{k + 1}.png"
         jobs.append(("stability_map", opts,

@@ -369,22 +369,21 @@ def _warnings_section(df) -> list[str]:
 
 
 def _speed_section(df, swept, study: Study) -> list[str]:
-    """Each flow's Pareto front (never one front over two flows' errors)."""
-    opts = study.figures.speed_accuracy
-    if opts is None:
-        return []
-    ok = figs.cost_and_error(df, opts).rename(columns={"_cost": "cost", "_err": "error"})
-    if ok.empty:
-        return []
-    keys = series_columns(ok, swept)
-    show = list(dict.fromkeys(["run_id"] + keys + ["cost", "error", "particle_steps_per_s"]))
-    out = ["## Pareto front: cost against accuracy, per flow", ""]
-    for scene, sub in figs.flows(ok):
-        front = sub.iloc[figs.pareto_front(sub["cost"].to_numpy(), sub["error"].to_numpy())]
-        out += [f"{scene + ': ' if scene else ''}cost = {opts.cost}, error = "
-                f"|{sub['_metric'].iloc[0]} - {opts.target:g}|; no run of the flow is both "
-                "cheaper and more accurate than these.", "",
-                to_markdown(front[[c for c in show if c in front.columns]]), ""]
+    """Each chart's fronts, flow by flow (never one front over two flows' errors)."""
+    out = []
+    for opts in study.figures.speed_accuracy or []:
+        ok = figs.cost_and_error(df, opts).rename(columns={"_cost": "cost", "_err": "error"})
+        if ok.empty:
+            continue
+        keys = series_columns(ok, swept)
+        show = list(dict.fromkeys(["run_id"] + keys + ["cost", "error", "particle_steps_per_s"]))
+        out += [f"## Pareto front: cost against |metric - {opts.target_name()}|, per flow", ""]
+        for scene, sub in figs.flows(ok):
+            front = sub.iloc[figs.pareto_front(sub["cost"].to_numpy(), sub["error"].to_numpy())]
+            out += [f"{scene + ': ' if scene else ''}cost = {opts.cost}, error = "
+                    f"|{sub['_metric'].iloc[0]} - {opts.target_name()}|; no run of the flow is "
+                    "both cheaper and more accurate than these.", "",
+                    to_markdown(front[[c for c in show if c in front.columns]]), ""]
     return out
 
 

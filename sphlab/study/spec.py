@@ -140,10 +140,22 @@ class SpeedAccuracyFigure(_CaseFilter):
     # Cost: any column of results.csv (loop_time_s: the time loop without compilation, the
     # cost of a method; wall_time_s includes compiling on a cold cache); error: |metric - target|.
     # ``metric``: one column for every flow, or scene name -> column (each flow's panel from
-    # the estimator that reads all of its runs; a flow not named is left out).
+    # the estimator that reads all of its runs; a flow not named is left out). ``target``: the
+    # exact value, or a column holding each run's own zero (operator_moment: the error is then
+    # the scheme's numerical viscosity apart from its viscous operator's).
     cost: str = "loop_time_s"
     metric: str | dict[str, str] = "nu_eff_ratio"
-    target: float = 1.0
+    target: float | str = 1.0
+
+    @field_validator("target")
+    @classmethod
+    def _target(cls, v):
+        if isinstance(v, str) and not v.strip():
+            raise ValueError("give a number or a column name")
+        return v
+
+    def target_name(self) -> str:
+        return self.target if isinstance(self.target, str) else f"{self.target:g}"
 
     def metric_of(self, scene) -> str | None:
         """The metric of a flow's panel (None: the flow is not drawn)."""
@@ -181,7 +193,8 @@ class Figures(_Strict):
     """Which figures to draw; a figure left out is not drawn. Each takes its options."""
 
     nu_eff_vs_f: NuEffFigure | None = None
-    speed_accuracy: SpeedAccuracyFigure | None = None
+    # One chart or several (speed_accuracy.png, speed_accuracy_2.png, ...).
+    speed_accuracy: list[SpeedAccuracyFigure] | None = None
     # One map or several (stability_map.png, stability_map_2.png, ...).
     stability_map: list[StabilityMapFigure] | None = None
     profiles: ProfilesFigure | None = None
@@ -197,7 +210,7 @@ class Figures(_Strict):
             return {n: {} for n in v}
         if isinstance(v, dict):
             v = {k: ({} if opts is None else opts) for k, opts in v.items()}
-            for many in ("stability_map", "convergence"):
+            for many in ("speed_accuracy", "stability_map", "convergence"):
                 if isinstance(v.get(many), dict):
                     v[many] = [v[many]]
         return v
@@ -243,8 +256,9 @@ class Study(Sweep):
             raise ValueError(f"case names must be unique: {', '.join(repeated)}")
         if self.base is None and (not self.cases or any(c.base is None for c in self.cases)):
             raise ValueError("no base config: give 'base' for the study or for every case")
-        for fig in ("nu_eff_vs_f", "speed_accuracy"):
-            opts = getattr(self.figures, fig)
+        charts = [("nu_eff_vs_f", self.figures.nu_eff_vs_f)]
+        charts += [("speed_accuracy", o) for o in self.figures.speed_accuracy or []]
+        for fig, opts in charts:
             unknown = sorted(set(opts.cases or []) - set(names)) if opts is not None else []
             if unknown:
                 raise ValueError(f"figures.{fig}.cases: no such case: {', '.join(unknown)}")

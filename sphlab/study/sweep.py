@@ -200,15 +200,17 @@ def load(study_path: str | Path, cli_set: list[str] = (),
 def check_panel_scenes(study: Study, runs: list[Run], source: str, lines: dict) -> None:
     """A per-flow metric names scenes; one that no run of the chart's cases is in (a typo)
     would drop its panel without a word, so it is refused here, with the study's scenes."""
-    opts = study.figures.speed_accuracy
-    if opts is None or not isinstance(opts.metric, dict):
-        return
-    drawn = {r.config["scene"]["name"] for r in runs
-             if opts.cases is None or r.point.case in opts.cases}
-    unknown = sorted(set(opts.metric) - drawn)
-    if unknown:
-        key = ("figures", "speed_accuracy", "metric")
-        where = f"{source}:{lines[key]}" if key in lines else source
-        raise UserError(f"{where}: figures.speed_accuracy.metric: no run of the chart is in "
-                        f"scene {', '.join(map(repr, unknown))}; its scenes: "
-                        f"{', '.join(sorted(drawn)) or '(none)'}")
+    for k, opts in enumerate(study.figures.speed_accuracy or []):
+        if not isinstance(opts.metric, dict):
+            continue
+        drawn = {r.config["scene"]["name"] for r in runs
+                 if opts.cases is None or r.point.case in opts.cases}
+        unknown = sorted(set(opts.metric) - drawn)
+        if unknown:
+            keys = [("figures", "speed_accuracy", str(k), "metric"),
+                    ("figures", "speed_accuracy", "metric")]
+            line = next((lines[key] for key in keys if key in lines), None)
+            where = f"{source}:{line}" if line is not None else source
+            raise UserError(f"{where}: figures.speed_accuracy.metric: no run of the chart is in "
+                            f"scene {', '.join(map(repr, unknown))}; its scenes: "
+                            f"{', '.join(sorted(drawn)) or '(none)'}")
