@@ -3,25 +3,30 @@
 Each case is one shipped config, the other install's copy (so that both read one file and the
 older accepts it), run by each install's own ``sphlab run`` in a child process on one thread for
 a fixed number of steps with no sample between the first and the last; its figure is the step,
-``loop_time_s / n_steps``, compilation, set-up and relaxation left out. Each install first runs
+``loop_time_s / n_steps`` (compilation, set-up and relaxation left out; the last sample's probes,
+inside the loop in every release, spread over the steps). Each install first runs
 every case once untimed (its compile cache filled); then the two take turns, the order flipped
-every round so that neither always runs second. The ratio is this install's median over the
-other's. A step counts as no slower while the ratio stays under 1 plus the larger relative
-spread (max - min over median) of the two installs' repeats: the bench's resolution here. A
-run that does not end ok (a blow-up on a config the newer release changed) leaves its case
-out with the status and reason, as a study would.
+every round so that neither always runs second. The two runs of a round make a pair; the ratio
+is the median of the pairs' ratios (this install over the other), with the notch of a box plot
+(median +- 1.58 IQR / sqrt(n); McGill, Tukey & Larsen 1978) as its 95 % interval, since on a
+shared machine one run can be far off the next. A step is slower only when the whole interval
+lies above 1. A run that does not end ok (a blow-up on a config the newer release changed)
+leaves its case out with the status and reason, as a study would.
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
+import re
 import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from . import __version__
@@ -52,7 +57,7 @@ def describe(python: str) -> tuple[str, Path]:
     if done.returncode != 0:
         last = (done.stderr.strip().splitlines() or ["no output"])[-1]
         raise UserError(f"--versus {python}: no sphlab to compare with there ({last})")
-    version, configs, source = done.stdout.split()
+    version, configs, source = done.stdout.splitlines()[-3:]
     from . import __file__ as ours
 
     if Path(source).resolve() == Path(ours).resolve():
@@ -62,13 +67,17 @@ def describe(python: str) -> tuple[str, Path]:
 
 def run_args(config: Path, steps: int, release: tuple) -> list[str]:
     """`sphlab run` arguments for ``steps`` steps of ``config`` at its own dt, sampled only at
-    the start and the end, for an install of version ``release``."""
+    the start and the end, for an install of version ``release``; ValueError without a dt."""
     data = yaml.safe_load(config.read_text())
-    t_end = steps * float(data["scheme"]["dt"])
+    scheme = data.get("scheme") if isinstance(data, dict) else None
+    if not isinstance(scheme, dict) or not isinstance(scheme.get("dt"), (int, float)):
+        raise ValueError("no scheme.dt in its config")
+    t_end = steps * float(scheme["dt"])
     args = ["run", str(config), "--set", f"run.t_end={t_end!r}",
             "--set", f"run.sample_every={t_end!r}"]
     for section, name, older, since in SET_BACK:
-        if data.get(section, {}).get("name") == name and release >= since:
+        body = data.get(section)
+        if isinstance(body, dict) and body.get("name") == name and release >= since:
             args += [a for key in older if key.split("=")[0] not in _given(data)
                      for a in ("--set", key)]
     return args
@@ -80,43 +89,51 @@ def _given(data: dict) -> set:
 
 
 def release(version: str) -> tuple:
-    return tuple(int(p) for p in version.split(".")[:2] if p.isdigit())
+    """(major, minor) of a version string: 0.8.0rc1 -> (0, 8)."""
+    m = re.match(r"v?(\d+)\.(\d+)", version)
+    if m is None:
+        raise UserError(f"--versus: cannot read the version {version!r}")
+    return int(m[1]), int(m[2])
 
 
 def step_time(python: str, args: list[str], work: Path) -> float | str:
     """Seconds per step of one `sphlab run` under ``python``, on one thread, or why not."""
     out = Path(tempfile.mkdtemp(dir=work))
-    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", OMP_NUM_THREADS="1", OPENBLAS_NUM_THREADS="1")
     done = subprocess.run([python, "-c", RUN, *args, "--out", str(out)], env=env, cwd=work,
                           capture_output=True, text=True, timeout=1800)
     metrics = out / "metrics.json"
-    if done.returncode != 0 or not metrics.is_file():
-        last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+    last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+    if done.returncode == 2 and not metrics.is_file():  # sphlab's one-line refusal of the config
+        return f"refused: {last}"
+    if not metrics.is_file():
         raise UserError(f"--versus: {python} {' '.join(args[:2])} failed: {last}")
-    m = json.loads(metrics.read_text())
+    m = json.loads(metrics.read_text())  # a failed run writes its metrics and exits 1
     if m.get("status") != "ok":
         return f"{m.get('status')}: {m.get('status_reason', '')}"
     return m["loop_time_s"] / m["n_steps"]
 
 
 def summary(case: str, here: list[float], there: list[float]) -> dict:
-    """The medians, their ratio and the verdict of one case's repeats."""
-    here, there = [t for t in here if t == t], [t for t in there if t == t]  # NaN: not ok
-    if not here or not there:
+    """The medians, the paired ratio with its 95 % interval and the verdict of one case."""
+    pairs = [(a, b) for a, b in zip(here, there) if a == a and b == b]  # NaN: a run not ok
+    if not pairs:
         return {"case": case, "left_out": "a timed repeat did not end ok"}
-
-    def spread(v):
-        return (max(v) - min(v)) / statistics.median(v)
-    ratio = statistics.median(here) / statistics.median(there)
-    resolution = max(spread(here), spread(there))
-    return {"case": case, "here_s": statistics.median(here), "there_s": statistics.median(there),
-            "ratio": ratio, "resolution": resolution, "no_slower": ratio <= 1 + resolution,
-            "here_all_s": here, "there_all_s": there}
+    q1, ratio, q3 = np.percentile([a / b for a, b in pairs], [25, 50, 75])
+    half = 1.58 * (q3 - q1) / math.sqrt(len(pairs))
+    return {"case": case, "here_s": statistics.median(a for a, _ in pairs),
+            "there_s": statistics.median(b for _, b in pairs), "ratio": float(ratio),
+            "interval": [float(ratio - half), float(ratio + half)],
+            "no_slower": bool(ratio - half <= 1), "pairs": len(pairs),
+            "here_all_s": [t if t == t else None for t in here],  # None: not ok (JSON has no NaN)
+            "there_all_s": [t if t == t else None for t in there]}
 
 
 def compare(python: str, cases, steps: int, repeats: int, configs: Path, progress=print,
-            here: str = sys.executable, there: tuple = (0,)) -> list:
-    """One row per case: the two installs' step times, or why a case was left out."""
+            here: str = sys.executable, mine: tuple = release(__version__),
+            there: tuple = (0, 0)) -> list:
+    """One row per case: the two installs' step times, or why a case was left out; ``mine``
+    and ``there``: the two installs' (major, minor)."""
     rows, jobs = [], []
     with tempfile.TemporaryDirectory(prefix="sphlab-versus-") as tmp:
         work = Path(tmp)
@@ -125,8 +142,12 @@ def compare(python: str, cases, steps: int, repeats: int, configs: Path, progres
             if not config.is_file():
                 rows.append({"case": case, "left_out": "not shipped by the other install"})
                 continue
-            sides = ((here, run_args(config, steps, release(__version__))),
-                     (python, run_args(config, steps, there)))
+            try:
+                sides = ((here, run_args(config, steps, mine)),
+                         (python, run_args(config, steps, there)))
+            except ValueError as exc:
+                rows.append({"case": case, "left_out": str(exc)})
+                continue
             # every cache filled before anything is timed; a run not ok leaves its case out
             why = [t for t in (step_time(py, args, work) for py, args in sides)
                    if isinstance(t, str)]
@@ -148,21 +169,23 @@ def compare(python: str, cases, steps: int, repeats: int, configs: Path, progres
 
 
 def versus_main(python: str, quick: bool, out: Path | None) -> int:
+    if os.sep in python:  # the children run elsewhere, where a relative path means nothing
+        python = os.path.abspath(python)
     version, configs = describe(python)
-    steps, repeats = (100, 3) if quick else (400, 5)
+    steps, repeats = (100, 3) if quick else (1000, 7)
     print(f"sphlab bench --versus: {__version__} (here) against {version} ({python}), "
           f"{steps} steps per run, {repeats} alternating repeats, 1 thread; the other "
           f"install's configs ({configs})", file=sys.stderr)
     rows = compare(python, CASES, steps, repeats, configs,
                    progress=lambda s: print(s, file=sys.stderr), there=release(version))
-    print(f"| config | {__version__} ms/step | {version} ms/step | ratio | resolution | "
-          "no slower |\n| --- | ---: | ---: | ---: | ---: | --- |")
+    print(f"| config | {__version__} ms/step | {version} ms/step | ratio (paired median) | "
+          "95 % interval | no slower |\n| --- | ---: | ---: | ---: | --- | --- |")
     for r in rows:
         if "left_out" in r:
             print(f"| {r['case']} | left out: {r['left_out']} | | | | |")
             continue
         print(f"| {r['case']} | {1e3 * r['here_s']:.3f} | {1e3 * r['there_s']:.3f} | "
-              f"{r['ratio']:.3f} | {r['resolution']:.3f} | "
+              f"{r['ratio']:.3f} | {r['interval'][0]:.3f}-{r['interval'][1]:.3f} | "
               f"{'yes' if r['no_slower'] else 'NO'} |")
     if out is not None:
         out.write_text(json.dumps({"here": __version__, "there": version, "steps": steps,

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import stat
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -22,9 +23,12 @@ from pathlib import Path
 code, args = sys.argv[2], sys.argv[3:]
 if "folder('configs')" in code:
     print("{version}"); print("{configs}"); print("{source}"); sys.exit(0)
-if {fail}:
+if "{fail}" == "crash":
     print("Traceback ...", file=sys.stderr); print("ValueError: broken", file=sys.stderr)
     sys.exit(1)
+if "{fail}" == "refused":
+    print("error: c.yaml:3: scheme.position_update: unknown key", file=sys.stderr)
+    sys.exit(2)
 sets = dict(a.split("=", 1) for a in args if "=" in a)
 out = Path(args[args.index("--out") + 1])
 with open("{log}", "a") as f:
@@ -33,10 +37,11 @@ steps = round(float(sets["run.t_end"]) / 0.25)
 (out / "metrics.json").write_text(json.dumps(
     {{"status": "{status}", "status_reason": "blew up", "loop_time_s": steps * {step_s},
       "n_steps": steps}}))
+sys.exit(1 if "{status}" == "failed" else 0)
 '''
 
 
-def fake(tmp_path, version, step_s, fail=False, source=None, status="ok"):
+def fake(tmp_path, version, step_s, fail="", source=None, status="ok"):
     path = tmp_path / f"python-{version}"
     path.write_text(FAKE.format(python=sys.executable, version=version, step_s=step_s,
                                 configs=tmp_path / "configs", log=tmp_path / "log",
@@ -79,27 +84,62 @@ def test_the_installs_take_turns_on_one_file_for_the_asked_steps(tmp_path, confi
     assert rows.pop()["left_out"] == "not shipped by the other install"
     for r in rows:
         assert r["here_s"] == pytest.approx(0.005) and r["there_s"] == pytest.approx(0.004)
-        assert r["ratio"] == pytest.approx(1.25) and r["resolution"] == pytest.approx(0)
+        assert r["ratio"] == pytest.approx(1.25) and r["interval"] == pytest.approx([1.25, 1.25])
         assert r["no_slower"] is False
 
 
-def test_a_ratio_within_the_repeats_spread_is_no_slower():
-    r = bench_versus.summary("c", here=[1.05, 1.0, 1.1], there=[1.0, 0.9, 1.1])
-    assert r["ratio"] == pytest.approx(1.05) and r["resolution"] == pytest.approx(0.2)
-    assert r["no_slower"] is True
-    assert bench_versus.summary("c", [1.3, 1.3, 1.3], [1.0, 1.1, 1.05])["no_slower"] is False
+def test_slower_only_when_the_paired_ratios_whole_interval_is_above_1():
+    """Pairs (here, there) of one round: ratios 1.05, 1.1, 1.0, 1.2 (median 1.075, IQR 0.0875,
+    notch +-1.58 x 0.0875 / 2): the interval 1.006-1.144 lies above 1."""
+    r = bench_versus.summary("c", here=[1.05, 1.1, 2.0, 1.2], there=[1.0, 1.0, 2.0, 1.0])
+    assert r["ratio"] == pytest.approx(1.075)
+    assert r["interval"] == pytest.approx([1.075 - 0.0691, 1.075 + 0.0691], abs=1e-4)
+    assert r["no_slower"] is False
+    noisy = bench_versus.summary("c", [1.3, 0.8, 1.2, 0.9], [1.0, 1.0, 1.0, 1.0])
+    assert noisy["ratio"] == pytest.approx(1.05) and noisy["no_slower"] is True
+    slow_drift = bench_versus.summary("c", [1.1, 2.2, 3.3], [1.0, 2.0, 3.0])  # pairs, not pools
+    assert slow_drift["interval"] == pytest.approx([1.1, 1.1]) and not slow_drift["no_slower"]
 
 
-def test_a_run_that_does_not_end_ok_leaves_its_case_out_with_the_reason(tmp_path, configs):
-    old, new = fake(tmp_path, "0.7.0", 0.004), fake(tmp_path, "0.8.0", 0.005, status="unstable")
+@pytest.mark.parametrize("status, fail, why", [
+    ("unstable", "", "unstable: blew up"),
+    ("failed", "", "failed: blew up"),  # sphlab exits 1 but writes its metrics
+    ("ok", "refused", "refused: error: c.yaml:3: scheme.position_update: unknown key")])
+def test_a_run_that_does_not_end_ok_leaves_its_case_out_with_the_reason(
+        tmp_path, configs, status, fail, why):
+    old = fake(tmp_path, "0.7.0", 0.004)
+    new = fake(tmp_path, "0.8.0", 0.005, status=status, fail=fail)
     (row,) = bench_versus.compare(old, ["rayleigh"], 10, 2, configs, lambda s: None, here=new)
-    assert row == {"case": "rayleigh", "left_out": "unstable: blew up"}
-    assert len(log(tmp_path)) == 2  # nothing timed
+    assert row == {"case": "rayleigh", "left_out": why}
+    assert len(log(tmp_path)) == (1 if fail else 2)  # nothing timed
+    r = bench_versus.summary("c", [float("nan"), 1.1, 1.2], [1.0, 1.0, 1.0])
+    assert r["pairs"] == 2 and r["here_all_s"][0] is None and r["ratio"] == pytest.approx(1.15)
     assert "left_out" in bench_versus.summary("c", [float("nan")] * 2, [1.0, 1.0])
 
 
+def test_a_config_without_a_dt_is_left_out_and_versions_read_or_refused(tmp_path, configs):
+    (configs / "rayleigh.yaml").write_text("scene: {name: rayleigh}\nscheme: {name: wcsph}\n")
+    old, new = fake(tmp_path, "0.7.0", 0.004), fake(tmp_path, "0.8.0", 0.005)
+    (row,) = bench_versus.compare(old, ["rayleigh"], 10, 2, configs, lambda s: None, here=new)
+    assert row == {"case": "rayleigh", "left_out": "no scheme.dt in its config"}
+    assert [bench_versus.release(v) for v in ("0.8.0rc1", "v0.10.2", "1.2")] == \
+        [(0, 8), (0, 10), (1, 2)]
+    with pytest.raises(UserError, match="cannot read the version 'dev'"):
+        bench_versus.release("dev")
+
+
+def test_a_relative_python_is_taken_from_where_the_user_stands(tmp_path, configs, monkeypatch):
+    old = Path(fake(tmp_path, "0.7.0", 0.004))
+    seen = {}
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(bench_versus, "compare", lambda python, *a, **k: seen.setdefault(
+        "python", python) and [])
+    assert bench_versus.versus_main(f"./{old.name}", True, None) == 0
+    assert seen["python"] == str(old)
+
+
 def test_a_failing_run_or_a_python_without_sphlab_is_one_line(tmp_path, configs):
-    broken = fake(tmp_path, "0.7.0", 0.004, fail=True)
+    broken = fake(tmp_path, "0.7.0", 0.004, fail="crash")
     with pytest.raises(UserError, match=r"rayleigh.yaml failed: ValueError: broken$"):
         bench_versus.compare(broken, ["rayleigh"], 10, 1, configs, lambda s: None,
                              here=broken)

@@ -334,6 +334,21 @@ def test_cost_accuracy_chart_takes_each_flows_own_metric(tmp_path, checked, monk
     assert "taylor_green: cost = loop_time_s, error = |nu_eff_ratio - 1|" in section
 
 
+@pytest.mark.parametrize("lo, hi", [(2.8, 14.0), (1.1, 8.0), (0.026, 0.15), (2.0, 15.0)])
+def test_a_short_log_axis_labels_its_low_end(lo, hi):
+    """Under 8x a log axis gets evenly spaced plain ticks; the lowest within 1.5x of the low end
+    (2.8 to 14 s used to start at 5: the cheapest run had no tick near it), none twice."""
+    fig, ax = figs.plt.subplots()
+    ax.set_xscale("log")
+    ax.set_xlim(lo, hi)
+    figs._plain_log_ticks(ax.xaxis)
+    ticks = list(ax.xaxis.get_major_locator()())
+    assert lo <= ticks[0] <= 1.5 * lo and ticks == sorted(set(ticks)) and max(ticks) <= hi
+    labels = [ax.xaxis.get_major_formatter()(t) for t in ticks]
+    assert len(set(labels)) == len(labels) and all("e" not in lab for lab in labels)
+    figs.plt.close(fig)
+
+
 def test_cost_accuracy_chart_measured_from_each_runs_own_zero(tmp_path, checked):
     """target: a column is each run's own zero (the viscous operator's moment M), so the error
     is |nu_eff / nu - M|, not |nu_eff / nu - 1|; a second chart beside the first (the exact
@@ -359,6 +374,19 @@ def test_cost_accuracy_chart_measured_from_each_runs_own_zero(tmp_path, checked)
     with pytest.raises(ValueError, match="a number or a column name"):
         Study.model_validate({"name": "t", "base": "x.yaml",
                               "figures": {"speed_accuracy": {"target": " "}}})
+    named = Study.model_validate({"name": "t", "base": "x.yaml", "figures": {
+        "speed_accuracy": {"target": "1e-3"}}}).figures.speed_accuracy[0]
+    assert named.target == 0.001  # YAML's string for 1e-3 is the number
+    listed = Study.model_validate({"name": "t", "base": "x.yaml",
+                                   "figures": ["speed_accuracy", "stability_map"]}).figures
+    assert [o.target for o in listed.speed_accuracy] == [1.0] and len(listed.stability_map) == 1
+    typo = Study.model_validate({"name": "t", "base": "x.yaml", "figures": {
+        "speed_accuracy": {"target": "operator_momnet"}}})
+    drawn, problems = figs.draw_all(None, df, ["scheme.dt"], typo.figures, tmp_path)
+    assert drawn == [] and problems == [
+        "speed_accuracy: ValueError: target 'operator_momnet': no such column in results.csv"]
+    assert "Not drawn: target 'operator_momnet'" in "\n".join(
+        _speed_section(df, ["scheme.dt"], typo))
 
 
 def _convergence_table() -> pd.DataFrame:

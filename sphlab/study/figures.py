@@ -21,6 +21,7 @@ data for it), so the report lists exactly the figures that exist.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import matplotlib
@@ -314,6 +315,12 @@ def _plain_log_ticks(axis, lo: float | None = None, hi: float | None = None) -> 
     if hi / lo <= 8:
         ticks = [t for t in mticker.MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
                  if lo <= t <= hi and t > 0]
+        if ticks and ticks[0] > 1.5 * lo:  # 2.8 to 14 could start at 5: the cheapest unlabelled
+            e = 10.0 ** math.floor(math.log10(lo))
+            first = math.ceil(lo / e) * e
+            if first > 1.5 * lo:  # 1.1: 2 is too far, 1.1 is not
+                first = math.ceil(lo / e * 10) * e / 10
+            ticks = [first] + ticks if first < ticks[0] else ticks
         axis.set_major_locator(mticker.FixedLocator(ticks))
         axis.set_minor_locator(mticker.NullLocator())
     else:
@@ -367,6 +374,8 @@ def cost_and_error(df: pd.DataFrame, opts) -> pd.DataFrame:
     ok["_metric"] = [opts.metric_of(sc) for sc in scenes]
     ok["_cost"] = numeric(ok, opts.cost)
     ok["_err"] = np.nan
+    if isinstance(opts.target, str) and opts.target not in ok.columns:
+        raise ValueError(f"target {opts.target!r}: no such column in results.csv")
     for name in opts.metrics():
         rows = ok["_metric"] == name
         if name in ok.columns and rows.any():

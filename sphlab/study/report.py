@@ -372,12 +372,17 @@ def _speed_section(df, swept, study: Study) -> list[str]:
     """Each chart's fronts, flow by flow (never one front over two flows' errors)."""
     out = []
     for opts in study.figures.speed_accuracy or []:
-        ok = figs.cost_and_error(df, opts).rename(columns={"_cost": "cost", "_err": "error"})
+        title = f"## Pareto front: cost against |metric - {opts.target_name()}|, per flow"
+        try:
+            ok = figs.cost_and_error(df, opts).rename(columns={"_cost": "cost", "_err": "error"})
+        except ValueError as exc:  # a target column no run recorded
+            out += [title, "", f"Not drawn: {exc}.", ""]
+            continue
         if ok.empty:
             continue
         keys = series_columns(ok, swept)
         show = list(dict.fromkeys(["run_id"] + keys + ["cost", "error", "particle_steps_per_s"]))
-        out += [f"## Pareto front: cost against |metric - {opts.target_name()}|, per flow", ""]
+        out += [title, ""]
         for scene, sub in figs.flows(ok):
             front = sub.iloc[figs.pareto_front(sub["cost"].to_numpy(), sub["error"].to_numpy())]
             out += [f"{scene + ': ' if scene else ''}cost = {opts.cost}, error = "

@@ -150,8 +150,13 @@ class SpeedAccuracyFigure(_CaseFilter):
     @field_validator("target")
     @classmethod
     def _target(cls, v):
-        if isinstance(v, str) and not v.strip():
-            raise ValueError("give a number or a column name")
+        if isinstance(v, str):
+            if not v.strip():
+                raise ValueError("give a number or a column name")
+            try:  # YAML reads 1e-3 as a string
+                return float(v)
+            except ValueError:
+                return v
         return v
 
     def target_name(self) -> str:
@@ -207,7 +212,7 @@ class Figures(_Strict):
         if isinstance(v, list):  # [nu_eff_vs_f, profiles]: each with its default options
             if not all(isinstance(n, str) for n in v):
                 raise ValueError("a list of figures holds names; give options as a mapping")
-            return {n: {} for n in v}
+            v = {n: {} for n in v}
         if isinstance(v, dict):
             v = {k: ({} if opts is None else opts) for k, opts in v.items()}
             for many in ("speed_accuracy", "stability_map", "convergence"):
