@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from . import __file__ as ours
 from . import __version__
 from .errors import UserError
 
@@ -58,8 +59,6 @@ def describe(python: str) -> tuple[str, Path]:
         last = (done.stderr.strip().splitlines() or ["no output"])[-1]
         raise UserError(f"--versus {python}: no sphlab to compare with there ({last})")
     version, configs, source = done.stdout.splitlines()[-3:]
-    from . import __file__ as ours
-
     if Path(source).resolve() == Path(ours).resolve():
         raise UserError(f"--versus {python}: its sphlab is this one ({Path(ours).parent})")
     return version, Path(configs)

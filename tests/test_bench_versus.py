@@ -131,9 +131,13 @@ def test_a_config_without_a_dt_is_left_out_and_versions_read_or_refused(tmp_path
 def test_a_relative_python_is_taken_from_where_the_user_stands(tmp_path, configs, monkeypatch):
     old = Path(fake(tmp_path, "0.7.0", 0.004))
     seen = {}
+
+    def compare(python, *args, **kwargs):
+        seen["python"] = python
+        return []
+
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(bench_versus, "compare", lambda python, *a, **k: seen.setdefault(
-        "python", python) and [])
+    monkeypatch.setattr(bench_versus, "compare", compare)
     assert bench_versus.versus_main(f"./{old.name}", True, None) == 0
     assert seen["python"] == str(old)
 

@@ -143,8 +143,7 @@ def compile_first(jobs: list[Job]) -> list[Job]:
 def _steps(job: Job) -> float:
     """A run's time steps, t_end / dt, the scene's default duration where the config leaves
     it out (a guess where the scene sets it from nu): the longest run of a family starts
-    first, not last (the paper's parabolic channel, 48000 steps, ended the study when it
-    started thirteenth)."""
+    first, so that it does not end the study alone (docs/decisions.md)."""
     t_end, dt = job.config.get("run", {}).get("t_end"), job.config.get("scheme", {}).get("dt")
     if not t_end:
         scene = registry("scene").entries.get(job.config.get("scene", {}).get("name"))
