@@ -21,11 +21,14 @@ own (a scheme with loops of its own) and bind the same plugin functions: :func:`
 from __future__ import annotations
 
 import hashlib
+import ast
 import importlib.util
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numba
+from numba.core.registry import CPUDispatcher as Dispatcher
 
 from .cache import package_source_key, specialized_dir
 from .errors import PluginError
@@ -34,6 +37,7 @@ from .files import atomic_write
 BEGIN = "# --- plugin bindings"
 END = "# --- end of plugin bindings"
 TEMPLATE = Path(__file__).resolve().parent / "schemes" / "passes.py"
+VISCOUS_TEMPLATE = TEMPLATE.with_name("viscous_passes.py")
 PRELUDE = Path(__file__).resolve().parent / "schemes" / "prelude.py"
 PRELUDE_MARK = "# --- prelude: "
 
@@ -44,6 +48,7 @@ def prelude() -> str:
     text = PRELUDE.read_text()
     return text[text.index(PRELUDE_MARK):]
 _LOADED: dict[str, object] = {}
+_ENGINES: dict[tuple, SimpleNamespace] = {}
 
 
 def binding(alias: str, fn) -> tuple[str, str]:
@@ -58,20 +63,28 @@ def binding(alias: str, fn) -> tuple[str, str]:
     return f"from {module} import {name} as {alias}", module.partition(".")[0]
 
 
+def names_in(source: str) -> set[str]:
+    """The names the code of ``source`` reads (not its comments or docstrings)."""
+    return {node.id for node in ast.walk(ast.parse(source)) if isinstance(node, ast.Name)}
+
+
 def passes_for(template: str | Path = TEMPLATE, **functions):
-    """The loops of ``template`` (a file with the binding block) with ``functions`` (alias ->
-    numba dispatcher) bound as its globals; one module per distinct binding, cached on disk."""
+    """The loops of ``template`` (a file with the binding block) with those of ``functions``
+    (alias -> numba dispatcher) that it or the prelude names bound as its globals; one module
+    per distinct binding, cached on disk. Binding only what a template uses lets runs that
+    differ in a plugin it never calls share its compiled loops."""
     template = Path(template)
     text = template.read_text()
     if BEGIN not in text or END not in text:
         raise PluginError(f"{template} has no '{BEGIN}' ... '{END}' block to bind functions in")
+    shared = prelude()
+    used = names_in(text) | names_in(shared)
     lines, packages = [], {"sphlab"}  # the template's own helpers are sphlab's
-    for alias in sorted(functions):
+    for alias in sorted(a for a in functions if a in used):
         line, package = binding(alias, functions[alias])
         lines.append(line + "  # noqa: E402")
         packages.add(package)
     sources = [package_source_key(pkg) for pkg in sorted(packages)]
-    shared = prelude()
     key = hashlib.sha256("\n".join([text, shared, numba.__version__, *lines, *sources]
                                    ).encode()).hexdigest()[:16]
     if key in _LOADED:
@@ -99,6 +112,15 @@ def plugin_functions(kernel, wall_model, viscosity) -> dict:
                 project=wall_model.project, pair=viscosity.pair)
 
 
-def engine_passes(kernel, wall_model, viscosity):
-    """sphlab's loops (sphlab/schemes/passes.py) for one run's kernel, wall model and viscosity."""
-    return passes_for(TEMPLATE, **plugin_functions(kernel, wall_model, viscosity))
+def engine_passes(kernel, wall_model, viscosity) -> SimpleNamespace:
+    """sphlab's loops for one run's kernel, wall model and viscosity: those of
+    sphlab/schemes/passes.py and of sphlab/schemes/viscous_passes.py (the only ones that call
+    the viscosity operator, so that runs with another operator share the rest), as one
+    namespace of compiled functions."""
+    functions = plugin_functions(kernel, wall_model, viscosity)
+    modules = [passes_for(t, **functions) for t in (TEMPLATE, VISCOUS_TEMPLATE)]
+    key = tuple(m.__name__ for m in modules)
+    if key not in _ENGINES:
+        _ENGINES[key] = SimpleNamespace(**{name: fn for m in modules for name, fn in vars(m).items()
+                                           if isinstance(fn, Dispatcher) and fn.__module__ == m.__name__})
+    return _ENGINES[key]

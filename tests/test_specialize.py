@@ -36,7 +36,7 @@ for keep in (0.2, 0.8):
     dv = np.zeros((2, st.nf))
     scheme.correct(st, st.p.x, st.p.y, 1.0, dv[0], dv[1])
     out["dv"].append(float(np.abs(dv[0]).sum()))
-    out.setdefault("modules", []).append(st.passes.__name__)
+    out.setdefault("modules", []).append(st.passes.pressure_pass.__module__)
 fn = st.passes.pressure_pass
 out["signatures"] = len(fn.signatures)
 out["hits"] = sum(fn.stats.cache_hits.values())
@@ -108,6 +108,29 @@ def test_another_package_can_ship_a_template(tmp_path, monkeypatch):
     bad.write_text("x = 1\n")
     with pytest.raises(Exception, match="no '# --- plugin bindings'"):
         passes_for(bad, **fns)
+
+
+def test_a_template_binds_only_the_plugin_functions_it_names(tmp_path, monkeypatch):
+    """A template that never calls the viscosity operator's ``pair`` gets one copy for every
+    operator; the engine's viscous loops get one per operator, its other loops one for all."""
+    from sphlab.registry import registry
+    from sphlab.specialize import engine_passes
+
+    monkeypatch.setenv("SPHLAB_CACHE_DIR", str(tmp_path / "cache"))
+    template = tmp_path / "my_loops.py"
+    template.write_text(TEMPLATE)
+    kernel, wall = registry("kernel").get("m4")(), registry("wall_model").get("normal_only")()
+    morris, none = registry("viscosity").get("morris")(), registry("viscosity").get("none")()
+    loops = passes_for(template, **plugin_functions(kernel, wall, morris))
+    assert passes_for(template, **plugin_functions(kernel, wall, none)) is loops
+    assert "pair" not in vars(loops) and vars(loops)["project"] is wall.project
+    a, b = engine_passes(kernel, wall, morris), engine_passes(kernel, wall, none)
+    assert a.pressure_pass is b.pressure_pass and a.corrector_iterations is b.corrector_iterations
+    assert a.viscosity_pass is not b.viscosity_pass and a.moment_pass is not b.moment_pass
+    assert engine_passes(kernel, wall, morris) is a
+    # a full wall is another binding of the loops that project, the viscous ones included
+    full = engine_passes(kernel, registry("wall_model").get("full")(), morris)
+    assert full.pressure_pass is not a.pressure_pass and full.viscosity_pass is not a.viscosity_pass
 
 
 def test_a_plugin_function_that_is_not_compiled_is_refused():

@@ -14,7 +14,7 @@ import pytest
 
 
 PACKAGE = Path(__file__).resolve().parents[1] / "sphlab"
-TEMPLATES = {"sphlab.schemes.passes", "sphlab.schemes.isph_loops",
+TEMPLATES = {"sphlab.schemes.passes", "sphlab.schemes.viscous_passes", "sphlab.schemes.isph_loops",
              "sphlab.schemes.transport_loops", "sphlab.schemes.prelude"}  # read as text by sphlab.specialize, never imported
 
 

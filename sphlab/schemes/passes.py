@@ -8,14 +8,16 @@ parameter selects (:mod:`sphlab.kernels.symmetrization`: by default the mean of 
 particles' kernels), which makes every gradient term antisymmetric in (a, b) and so conserves
 linear momentum. For an isotropic kernel the two are equal and one evaluation is made.
 
-The plugins' compiled functions (``shape``, ``dshape``, ``sym_w``, ``sym_grad``, ``project``,
-``pair``) are globals of this module, bound in the block below, so that numba inlines them and
-caches the result on disk. :func:`sphlab.specialize.engine_passes` writes, per combination of
-plugins, a copy of this file with that block binding them, and imports the copy; this file is
-never imported as ``sphlab.schemes.passes`` (it refuses), so no loop can run with a binding
-nobody chose. A plugin's numbers reach its functions as a tuple of floats (``wprm`` for the
-wall model's ``project``, ``vprm`` for the viscosity operator's ``pair``:
-:meth:`sphlab.registry.Plugin.compiled_params`), so one compiled loop serves every value.
+The plugins' compiled functions (``shape``, ``dshape``, ``sym_w``, ``sym_grad``, ``project``)
+are globals of this module, bound in the block below, so that numba inlines them and caches the
+result on disk. :func:`sphlab.specialize.engine_passes` writes, per combination of plugins, a
+copy of this file with that block binding them, and imports the copy; this file is never
+imported as ``sphlab.schemes.passes`` (it refuses), so no loop can run with a binding nobody
+chose. The viscosity operator's ``pair`` is bound into the viscous loops of
+sphlab/schemes/viscous_passes.py alone, which ``engine_passes`` serves beside these. A plugin's
+numbers reach its functions as a tuple of floats (``wprm`` for the wall model's ``project``,
+``vprm`` for the viscosity operator's ``pair``: :meth:`sphlab.registry.Plugin.compiled_params`),
+so one compiled loop serves every value.
 
 The read-only inputs travel in small tuples (built by :class:`sphlab.state.State`), so that a
 scheme's step reads as the paper's sequence of operations:
@@ -41,7 +43,6 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from sphlab.particles import velocity_partner_rho
 from sphlab.space import displacement
 
 if __name__ == "sphlab.schemes.passes":
@@ -244,101 +245,6 @@ def homogenisation_pressure(rho, rho0, pt, n):
     """pt = (rho - rho0) / rho^2, the corrector's pressure term of Eq. 4, for particles a < n."""
     for a in range(n):
         pt[a] = (rho[a] - rho0) / (rho[a] * rho[a])
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def kernel_coordinates(kern, a, b, rx, ry):
-    """qa2 = |G_a r|^2 and qb2 = |G_b r|^2: the pair's squared kernel coordinates in both
-    particles' frames (what a viscosity operator's ``pair`` is given)."""
-    g00, g01, g10, g11 = kern[2], kern[3], kern[4], kern[5]
-    ua = g00[a] * rx + g01[a] * ry
-    va = g10[a] * rx + g11[a] * ry
-    ub = g00[b] * rx + g01[b] * ry
-    vb = g10[b] * rx + g11[b] * ry
-    return ua * ua + va * va, ub * ub + vb * vb
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def viscous_pair(kern, a, b, rho_b, x, y, period, vx, vy, m, rho, vprm):
-    """The viscosity operator's ``pair`` for (a, b), given the kernel coordinates
-    qa2 = |G_a r|^2 and qb2 = |G_b r|^2 of the pair in both particles' frames."""
-    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-    qa2, qb2 = kernel_coordinates(kern, a, b, rx, ry)
-    return pair(rx, ry, vx[a] - vx[b], vy[a] - vy[b], gx, gy, rho[a], rho_b, m[b], qa2, qb2,
-                vprm)
-
-
-@nb.njit(cache=True, parallel=True, fastmath=FAST)
-def viscosity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, wall_own, vprm, ax, ay):
-    """The viscous acceleration of fluid particles a < nf from the viscosity operator's ``pair``.
-
-    Fluid-fluid pairs (the first ``first[a]`` of a row) and fluid-wall pairs of no-slip walls,
-    whose particles' (vx, vy) are what the wall model gives the viscous terms (the wall's
-    velocity, or a ghost velocity: WallModel.viscous_velocities) and whose density is their
-    own (``wall_own``) or the mirror rho_a; slip walls exchange no tangential momentum, so
-    their particles add nothing.
-    """
-    table, counts, first = rows
-    m, kind, noslip = props[0], props[3], props[4]
-    for a in nb.prange(nf):
-        sx = 0.0
-        sy = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            tx, ty = viscous_pair(kern, a, b, rho[b], x, y, period, vx, vy, m, rho, vprm)
-            sx += tx
-            sy += ty
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
-            # a slip wall's particle (rho_b < 0) adds nothing: a select, so the loop vectorises
-            skip = rho_b < 0.0
-            rho_b = rho[b] if wall_own else rho_b
-            tx, ty = viscous_pair(kern, a, b, rho[a] if skip else rho_b, x, y, period, vx, vy,
-                                  m, rho, vprm)
-            sx += 0.0 if skip else tx
-            sy += 0.0 if skip else ty
-        ax[a] = sx
-        ay[a] = sy
-
-
-@nb.njit(cache=True, inline="always", fastmath=FAST)
-def moment_pair(kern, a, b, rho_b, x, y, period, m, rho, sx, sy, ex, ey, vprm):
-    """The operator's ``pair`` on the quadratic q(r) = ((r - r_a) . s)^2 / 2 e centred at a
-    (q_a = 0, so dv = -(r_ab . s)^2 / 2 e), projected on e: a's share of its second moment."""
-    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-    qa2, qb2 = kernel_coordinates(kern, a, b, rx, ry)
-    rs = rx * sx[a] + ry * sy[a]
-    q = -0.5 * rs * rs
-    tx, ty = pair(rx, ry, q * ex[a], q * ey[a], gx, gy, rho[a], rho_b, m[b], qa2, qb2, vprm)
-    return tx * ex[a] + ty * ey[a]
-
-
-@nb.njit(cache=True, parallel=True, fastmath=FAST)
-def moment_pass(kern, rows, x, y, period, props, rho, nf, wall_own, vprm, sx, sy, ex, ey, out):
-    """The viscosity operator's discrete second moment at each fluid particle a < nf: the
-    operator applied to the quadratic whose Laplacian is exactly e (the shear direction s,
-    the flow direction e: unit vectors per particle), over nu, so that it is 1 where the
-    operator is exact for that field. The same pairs as :func:`viscosity_pass`; a no-slip
-    wall particle carries the quadratic at its own position (the operator's own moment, not
-    what a ghost extrapolation gives it), a slip wall's adds nothing.
-    """
-    table, counts, first = rows
-    m, kind, noslip = props[0], props[3], props[4]
-    for a in nb.prange(nf):
-        s = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            s += moment_pair(kern, a, b, rho[b], x, y, period, m, rho, sx, sy, ex, ey, vprm)
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
-            skip = rho_b < 0.0
-            rho_b = rho[b] if wall_own else rho_b
-            t = moment_pair(kern, a, b, rho[a] if skip else rho_b, x, y, period, m, rho, sx, sy,
-                            ex, ey, vprm)
-            s += 0.0 if skip else t
-        out[a] = s / vprm[0]
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
