@@ -253,6 +253,27 @@ def test_each_channel_of_a_key_has_glyphs_of_its_own():
     assert len(styles) == len(firsts)  # every series told apart
 
 
+def test_a_key_and_its_panels_put_numbers_in_numeric_order():
+    """Series listed as the study's cases come (iterations 1, 4, 2, 8; f 0.6 before 0.3): the
+    key and the panels order a column of numbers by value, a run without the key first; a
+    column of names keeps the study's order."""
+    firsts = pd.DataFrame({"case": ["m4", "m4", "elliptic", "m4", "edac"],
+                           "scheme.iterations": [1, 4, 2, 8, np.nan]})
+    _, labels = figs.Encoding(firsts, ["case", "scheme.iterations"], colour="case").key()
+    assert labels == ["colour: case", "  m4", "  elliptic", "  edac", "marker: scheme.iterations",
+                      "  no iterations", "  iterations 1", "  iterations 2", "  iterations 4",
+                      "  iterations 8"]
+    rows = [{"case": c, "kernel.f": f, "scene.dx": dx, "status": "ok", "nu_eff_ratio": 1.0}
+            for c, f in (("elliptic", 0.6), ("elliptic", 0.3), ("m4", np.nan)) for dx in (0.5, 1.0)]
+    rows += [{"case": f"other{k}", "kernel.f": 0.6, "scene.dx": 1.0, "status": "ok",
+              "nu_eff_ratio": 1.0} for k in range(6)]  # too many series for one panel
+    df = pd.DataFrame(rows)
+    fig, panels, enc = figs._series_axes(df, ["case", "kernel.f"])
+    assert enc.facet == "kernel.f" and enc.facet_values == ["", "0.3", "0.6"]
+    assert [ax.get_title() for ax, _ in panels] == ["no f", "f 0.3", "f 0.6"]
+    matplotlib.pyplot.close(fig)
+
+
 def _two_flow_table() -> pd.DataFrame:
     """Two flows whose costs never overlap (a point's cost tells its flow), three schemes."""
     rows = []

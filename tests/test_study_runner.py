@@ -265,6 +265,31 @@ def test_stability_map_ticks_only_the_cases_it_draws(tmp_path, monkeypatch):
     assert seen["points"] == 4  # one marker per (seed, orientation) cell of the annulus
 
 
+def test_stability_map_ticks_a_numeric_grid_at_its_own_values(tmp_path, monkeypatch):
+    """Corrector iterations 1, 2, 4, 8 over dx 0.5, 0.75, 1: the ticks are those values, never
+    a locator's 1.5 iterations or a dx of 0.6 that no run has."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from sphlab.study import figures
+
+    grid = [(dx, n) for dx in (0.5, 0.75, 1.0) for n in (1, 2, 4, 8)]
+    df = pd.DataFrame({"case": "m4", "scene.dx": [g[0] for g in grid],
+                       "scheme.iterations": [g[1] for g in grid], "status": "ok"})
+    seen = {}
+
+    def keep(fig, path):
+        ax = fig.axes[0]
+        seen["x"] = [t.get_text() for t in ax.get_xticklabels()]
+        seen["y"] = [t.get_text() for t in ax.get_yticklabels()]
+        plt.close(fig)
+
+    monkeypatch.setattr(figures, "_save", keep)
+    opts = type("Opts", (), {"x": "scene.dx", "y": "scheme.iterations", "missing": 0.0})()
+    assert figures.stability_map(df, ["scene.dx", "scheme.iterations"], opts, tmp_path)
+    assert seen["x"] == ["0.5", "0.75", "1"] and seen["y"] == ["1", "2", "4", "8"]
+
+
 def test_chart_cases_option_draws_only_those_cases(tmp_path, monkeypatch):
     """figures.nu_eff_vs_f.cases: the chart's series come from the named cases only (a stability
     study's dt and N sweeps would otherwise add one legend entry per combination)."""

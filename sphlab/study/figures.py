@@ -103,8 +103,7 @@ class Encoding:
         fill = two[:1] if len(rest) >= 2 else []  # the kernel, circular or elliptic, first
         marker = tuple(c for c in rest if c not in fill)
         channels = [(by_n[0],)] + ([marker] if marker else []) + ([tuple(fill)] if fill else [])
-        values = [list(dict.fromkeys(self._value(r, ch) for _, r in firsts.iterrows()))
-                  for ch in channels]
+        values = [_in_order(firsts, ch) for ch in channels]
         if len(values) > 1 and len(values[1]) > len(MARKERS):
             return
         self.channels, self.values = channels, values
@@ -161,6 +160,20 @@ class Encoding:
         return handles, labels
 
 
+def _in_order(firsts: pd.DataFrame, channel: tuple) -> list[tuple]:
+    """A channel's values as the series list them, or in numeric order (a run without the key
+    first) where the channel is one column of numbers: iterations 1, 2, 4, 8 and f 0.3 before
+    0.6, however the study's cases happen to list them."""
+    keys = [tuple(fmt(r[c]) for c in channel) for _, r in firsts.iterrows()]
+    seen = list(dict.fromkeys(keys))
+    raw = firsts[channel[0]] if len(channel) == 1 else None
+    num = pd.to_numeric(raw, errors="coerce") if raw is not None else None
+    if raw is None or (num.isna() & raw.notna()).any() or raw.map(lambda v: isinstance(v, bool)).any():
+        return seen
+    rank = dict(zip(keys, num.fillna(-np.inf)))
+    return sorted(seen, key=rank.__getitem__)
+
+
 def _value_name(row, col: str) -> str:
     """A column's value as a legend entry or panel title; a run without the key says so."""
     return _part(row, col) or f"no {col.removesuffix('.name').rsplit('.', 1)[-1]}"
@@ -187,7 +200,7 @@ def _series_axes(df, groups, width=6.0, height=4.2, facets=True):
     firsts = pd.DataFrame([sub.iloc[0] for _, sub in parts]) if parts else df.head(0)
     facet = _facet_column(firsts, cols) if facets and groups else None
     enc = Encoding(firsts, [c for c in cols if c != facet]) if groups else Encoding(firsts, [])
-    values = list(dict.fromkeys(fmt(v) for v in firsts[facet])) if facet else [None]
+    values = [v for (v,) in _in_order(firsts, (facet,))] if facet else [None]
     ncols = min(len(values), 3)
     nrows = -(-len(values) // ncols)
     fig, axes = _figure(ncols, nrows, width=width if ncols == 1 else 3.6 * ncols + 2.0,
@@ -479,6 +492,23 @@ def _panel_title(sub: pd.DataFrame, cols: list[str]) -> str:
     return lab
 
 
+# A map axis with up to this many values, none closer than the axis over this number, ticks
+# each of them (a sweep's grid); else the locator's round numbers.
+MAP_VALUE_TICKS = 12
+
+
+def _grid_ticks(axis, values: pd.Series) -> None:
+    """A numeric map axis ticked at the grid's own values (N = 1, 2, 4, 8; dx = 0.5, 0.75, 1),
+    or, where they would crowd, at round numbers, integers only for an integer column (never
+    1.5 iterations)."""
+    v = np.unique(values.dropna().to_numpy(float))
+    span = v[-1] - v[0] if v.size else 0.0
+    if 0 < v.size <= MAP_VALUE_TICKS and (v.size < 2 or np.diff(v).min() >= span / MAP_VALUE_TICKS):
+        axis.set_ticks(v, [f"{t:g}" for t in v], fontsize=7)
+    elif v.size and np.all(v == np.round(v)):
+        axis.set_major_locator(mticker.MaxNLocator(integer=True))
+
+
 def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stability_map.png") -> list:
     if opts.x not in df.columns or opts.y not in df.columns:
         return []
@@ -507,9 +537,11 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
             marker, color = STATUS_STYLE[names[int(rank)]]
             ax.scatter(cell["_x"], cell["_y"], marker=marker, color=color, s=60,
                        label=names[int(rank)])
-        for cats, set_ticks in ((xcats, ax.set_xticks), (ycats, ax.set_yticks)):
+        for cats, col, set_ticks in ((xcats, "_x", ax.set_xticks), (ycats, "_y", ax.set_yticks)):
             if cats:
                 set_ticks(range(len(cats)), cats, fontsize=7)
+            else:
+                _grid_ticks(ax.xaxis if col == "_x" else ax.yaxis, sub[col])
         ax.set_xlabel(readable(opts.x), fontsize=8)
         ax.set_ylabel(readable(opts.y), fontsize=8)
         ax.set_title(_panel_title(sub, cols if groups else []), fontsize=8)
