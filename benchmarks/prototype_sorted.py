@@ -251,9 +251,10 @@ def prototype(x, y, m, h, reps, cref):
 def corrector(x, y, m, h, reps, engine, cref, skin=0.0):
     """D: seconds of one corrector iteration, prototype (sorted table) and the engine's passes,
     both over lists of cutoff (2 + skin) h (the scheme's default skin is 0.3 h)."""
+    from sphlab.loop_inputs import Kern, Props
     from sphlab.neighbors import NeighborList
-    from sphlab.specialize import engine_passes
     from sphlab.registry import registries
+    from sphlab.specialize import engine_passes
 
     n, c, h_ = x.size, 1.6, h
     rho0 = 1.0 * 0.999  # a target a little below the lattice density, so that p != 0
@@ -278,11 +279,14 @@ def corrector(x, y, m, h, reps, engine, cref, skin=0.0):
     zeros = np.zeros(n)
     dvx, dvy = np.empty(n), np.empty(n)
 
+    kern = Kern(True, sdet, *g)
+    props = Props(m, zeros, zeros, np.zeros(n, np.int8), np.zeros(n, np.int8), zeros)
+    w0 = kernel.shape(0.0)
+
     def today():
-        passes.density_pass(1.0, True, x, y, m, sdet, *g, nl.table, nl.counts, period, n, rho)
+        passes.density_pass(w0, kern, nl.rows, x, y, period, m, n, rho)
         passes.homogenisation_pressure(rho, rho0, pt, n)
-        passes.pressure_pass(True, x, y, m, pt, zeros, zeros, sdet, *g, nl.table,
-                             nl.counts, nl.first, period, n, c, False, dvx, dvy)
+        passes.pressure_pass(kern, nl.rows, x, y, period, props, pt, n, c, False, (), dvx, dvy)
 
     proto(), today()
     diff = np.max(np.abs(dvx_s - dvx[perm]) + np.abs(dvy_s - dvy[perm])) / np.max(np.abs(dvx))

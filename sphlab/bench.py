@@ -65,6 +65,7 @@ import numba
 import numpy as np
 
 from .errors import UserError
+from .loop_inputs import Kern
 
 # Both inside the package (sphlab/data/), so that `sphlab bench` runs from any install.
 DATA = Path(__file__).resolve().parent / "data"
@@ -324,7 +325,7 @@ def sphlab_density(x, y, m, h: float, reps: int, engine=None, cref=None):
     nl = NeighborList(kernel.support * h).allocate(x, y, origin, period)
 
     def density():
-        density_pass(w0, (True, sdet, *g), nl.rows, x, y, period, m, n, rho)
+        density_pass(w0, Kern(True, sdet, *g), nl.rows, x, y, period, m, n, rho)
 
     def search_density():
         nl.update(x, y, origin, period, force=True)
@@ -578,7 +579,7 @@ def c_inputs(scheme, st) -> dict:
 
         c, hm = scheme.c, scheme.h_mean
         numbers = (h, st.skin, prm.dt, scheme.rho0, c, prm.gamma,
-                   prm.background * scheme.rho0 * (c * c), st.visc_prm[0], st.visc_prm[1],
+                   prm.background * scheme.rho0 * (c * c), st.visc_prm.nu, st.visc_prm.eta2,
                    prm.delta * hm * c, DELTA_ETA2 * hm * hm)
     if np.any((st.period > 0) & (st.period < 2 * (2 * h + st.skin))):
         raise ValueError("step_ref.c takes one image per periodic axis: a period >= 2 cutoffs")

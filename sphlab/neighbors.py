@@ -27,6 +27,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .loop_inputs import Rows
 from .space import min_image
 
 
@@ -330,12 +331,12 @@ class NeighborList:
         return 0.5 * self.skin
 
     @property
-    def rows(self) -> tuple:
+    def rows(self) -> Rows:
         """(table, counts, first), as the compiled passes take them: the refined rows once
         :meth:`refine` has been given the supports, else the circle's."""
         if self._refined is not None:
             return self._refined
-        return (self.table, self.counts, self.first)
+        return Rows(self.table, self.counts, self.first)
 
     def refine(self, g00, g01, g10, g11, support: float, min_scale: float) -> None:
         """Keep in :attr:`rows` only the pairs (a, b) with |G_a r_ab| or |G_b r_ab| below
@@ -351,9 +352,9 @@ class NeighborList:
     def _apply_shape(self) -> None:
         if self._shape is None or self.ref_x is None:
             return
-        if self._refined is None or self._refined[0].shape != self.table.shape:
-            self._refined = (np.empty_like(self.table), np.empty_like(self.counts),
-                             np.empty_like(self.first))
+        if self._refined is None or self._refined.table.shape != self.table.shape:
+            self._refined = Rows(np.empty_like(self.table), np.empty_like(self.counts),
+                                 np.empty_like(self.first))
         _refine(self.table, self.counts, self.first, self.ref_x, self.ref_y, self._period,
                 *self._shape, *self._refined)
 

@@ -34,6 +34,14 @@ CONTRACT_CHANGES = {
 }
 
 
+
+def compiled_floats(values: tuple) -> tuple:
+    """A plugin's :meth:`Plugin.compiled_params` as floats, a named tuple kept as its own type
+    (its fields are what its compiled functions read), so that numba types them one way per
+    plugin whatever numbers a config gives."""
+    floats = (float(v) for v in values)
+    return type(values)(*floats) if hasattr(values, "_fields") else tuple(floats)
+
 class Plugin:
     """Base of all plugins. Subclasses set ``name``, ``description`` and ``Params``, and may
     declare ``plugin_api``, the contract version they were written for (default: this one)."""
@@ -51,12 +59,14 @@ class Plugin:
         return f"{type(self).__name__}({self.params!r})"
 
     def compiled_params(self, plugins: dict) -> tuple[float, ...]:
-        """The numbers this plugin's compiled functions read, as a tuple of floats.
+        """The numbers this plugin's compiled functions read, as a tuple of floats, or a
+        ``typing.NamedTuple`` of floats so that they read them by name.
 
         A compiled function of a plugin (a wall model's ``project``, a viscosity operator's
-        ``pair``) receives it as its last argument, ``prm``, and reads ``prm[0]``, ``prm[1]``, ...
-        in the order given here. The values are run-time arguments, not part of the compiled
-        code: one compiled loop (and one entry in numba's disk cache) serves every value.
+        ``pair``) receives it as its last argument, ``prm``, and reads ``prm.keep`` (a named
+        tuple) or ``prm[0]``, ``prm[1]``, ... in the order given here. The values are run-time
+        arguments, not part of the compiled code: one compiled loop (and one entry in numba's
+        disk cache) serves every value.
         ``plugins`` (family -> instance) gives the run's other plugins, for values that depend
         on them (e.g. lengths in units of the kernel's h). The default: no numbers.
         """

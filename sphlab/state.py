@@ -13,8 +13,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .kernels.tensor import fill_tensor, fill_tensor_each
+from .loop_inputs import Kern, Props
 from .neighbors import NeighborList
 from .particles import Particles
+from .registry import compiled_floats
 from .schemes import Scheme
 from .space import Domain
 from .specialize import engine_passes
@@ -62,8 +64,8 @@ class State:
         p, nf, domain = particles
         st = cls(p, nf, domain, kernel, plugins["viscosity"], plugins["wall_model"],
                  plugins["orientation"], scene, skin=plugins["scheme"].skin,
-                 wall_prm=_floats(plugins["wall_model"].compiled_params(plugins)),
-                 visc_prm=_floats(plugins["viscosity"].compiled_params(plugins)))
+                 wall_prm=compiled_floats(plugins["wall_model"].compiled_params(plugins)),
+                 visc_prm=compiled_floats(plugins["viscosity"].compiled_params(plugins)))
         return st
 
     def __post_init__(self):
@@ -87,21 +89,21 @@ class State:
         self.update_tensor(force=True)
 
     @property
-    def kern(self) -> tuple:
+    def kern(self) -> Kern:
         """The kernel geometry the passes read: (one G?, sigma det G, G00, G01, G10, G11).
 
         The flag tells the pair symmetrisation that W(r; G_a) = W(r; G_b) for every pair, so
         one evaluation serves both: a circular kernel, or an elliptic one whose particles all
         share one G (a fixed orientation), where the mean of two equal kernels is that kernel.
         """
-        return (self.iso, self.sdet, *self.g)
+        return Kern(self.iso, self.sdet, *self.g)
 
     @property
-    def props(self) -> tuple:
+    def props(self) -> Props:
         """The per-particle constants the passes read: (mass, wall normal x, y, kind, no-slip,
         wall curvature)."""
         p = self.p
-        return (p.m, p.nx, p.ny, p.kind, p.noslip, self.wall_curv)
+        return Props(p.m, p.nx, p.ny, p.kind, p.noslip, self.wall_curv)
 
     def update_tensor(self, force: bool = False) -> None:
         """G from each particle's orientation, and the pair rows refined to the new supports
@@ -153,7 +155,3 @@ class State:
             self.stats["rebuilds"] += 1
         return nl.table, nl.counts
 
-
-def _floats(values) -> tuple:
-    """A plugin's compiled parameters as floats, so that their numba type is one per length."""
-    return tuple(float(v) for v in values)

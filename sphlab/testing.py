@@ -232,6 +232,7 @@ def check_wall_model(wall_model, n: int = 200, seed: int = 0) -> None:
     * its parameters include the family's own (``no_slip``, ``wall_density``: its ``Params``
       derives from :class:`sphlab.walls.WallParams`), which the schemes read.
     """
+    from .registry import compiled_floats
     from .walls import WallParams
 
     wm = _instance(wall_model)
@@ -243,7 +244,7 @@ def check_wall_model(wall_model, n: int = 200, seed: int = 0) -> None:
     args = list(inspect.signature(project.py_func).parameters)
     _require(len(args) == 5, label, f"project must take (cx, cy, nx, ny, prm), not ({', '.join(args)})"
              f": prm is the tuple of its compiled_params() (sphlab >= 0.4)")
-    prm = tuple(float(v) for v in wm.compiled_params(_default_plugins(wall_model=wm)))
+    prm = compiled_floats(wm.compiled_params(_default_plugins(wall_model=wm)))
     rng = np.random.default_rng(seed)
     for _ in range(n):
         cx, cy = rng.normal(size=2) * 10.0 ** rng.uniform(-3, 3)

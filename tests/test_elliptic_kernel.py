@@ -17,6 +17,7 @@ from quadrature import grid_integral
 from sphlab.kernels.elliptic import EllipticKernel
 from sphlab.kernels.m4 import M4Kernel
 from sphlab.kernels.tensor import grad_w_g, tensor_arrays, w_g
+from sphlab.loop_inputs import Kern, Props
 from sphlab.neighbors import build
 from sphlab.particles import WALL
 from sphlab.registry import registry
@@ -174,8 +175,8 @@ def evaluate(kernel, s, nf, period=(0.0, 0.0), visc=None, iso=None, rho0=1.0):
     nl = build(x, y, np.zeros(2), period, kernel.radius, n_first=nf)  # fluid first in each row
     iso = (not kernel.anisotropic) if iso is None else iso
     rho, pt = np.zeros(n), np.zeros(n)
-    kern, props = (iso, sdet, *g), (s["m"], s["nx"], s["ny"], s["kind"], s["noslip"],
-                                    np.zeros(n))  # flat walls: no curvature
+    kern = Kern(iso, sdet, *g)
+    props = Props(s["m"], s["nx"], s["ny"], s["kind"], s["noslip"], np.zeros(n))  # flat walls
     P.density_pass(kernel.shape(0.0), kern, nl.rows, x, y, period, s["m"], n, rho)
     P.homogenisation_pressure(rho, rho0, pt, n)
     dv = np.zeros((2, nf))

@@ -436,7 +436,7 @@ def test_refined_rows_are_the_widened_union_of_ellipses(periodic):
     # exactly the circle's pairs inside either ellipse widened in q by skin / b, each once, in
     # the circle's order, the first 400 particles still first
     ref = brute_elliptic(x, y, period, g, qmax + skin / b) & circle
-    assert refined_pairs(nl) == ref and int(nl.rows[1].sum()) == len(ref)
+    assert refined_pairs(nl) == ref and int(nl.rows.counts.sum()) == len(ref)
     table, counts, first = nl.rows
     for i in range(x.size):
         row = table[i, : counts[i]]

@@ -280,7 +280,7 @@ def test_ppe_matrix_rows_are_the_pair_rows_with_an_elliptic_kernel():
                          "orientation.name=fixed"])
     st.p.theta[:] = np.random.default_rng(8).uniform(-np.pi, np.pi, len(st.p))
     st.update_tensor()
-    counts = st.nl.rows[1]
+    counts = st.nl.rows.counts
     assert counts.sum() < st.nl.counts.sum()  # not vacuous: the rows are refined
     scheme.density(st, st.p.x, st.p.y)
     K = scheme.matrix(st)

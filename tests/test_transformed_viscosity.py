@@ -17,9 +17,11 @@ import pytest
 from sphlab.kernels.elliptic import EllipticKernel
 from sphlab.kernels.m4 import m4_dshape
 from sphlab.kernels.tensor import grad_w_g, tensor_arrays
+from sphlab.loop_inputs import Kern, Props
 from sphlab.neighbors import build
 from sphlab.registry import registry
 from sphlab.specialize import engine_passes
+from sphlab.viscosity import ViscousNumbers
 from sphlab.viscosity.morris import MorrisViscosity, morris_pair
 from sphlab.viscosity.transformed import (TransformedViscosity, transform_coefficient,
                                           transformed_pair)
@@ -81,7 +83,7 @@ def test_coefficient_is_eq9_in_each_frame_and_their_mean(f):
 def test_coincident_particles_are_finite():
     assert transform_coefficient(0.0, 0.0, 0.0, 0.0, 1.0) == 1.0
     assert transformed_pair(0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.0, 0.0,
-                            (0.1, 0.01, 1.0)) == (0.0, 0.0)
+                            ViscousNumbers(0.1, 0.01, 1.0)) == (0.0, 0.0)
 
 
 def test_equal_to_morris_for_f0():
@@ -91,7 +93,7 @@ def test_equal_to_morris_for_f0():
     for _ in range(50):
         r = rng.uniform(-2.5, 2.5, 2)
         args = (*r, *rng.normal(size=4), *rng.uniform(0.9, 1.1, 3))
-        prm = (0.15, 0.0169, 1.69)
+        prm = ViscousNumbers(0.15, 0.0169, 1.69)
         qq = q2(k, rng.uniform(-3, 3), r)
         got = transformed_pair(*args, qq, q2(k, rng.uniform(-3, 3), r), prm)
         ref = morris_pair(*args, qq, qq, prm)
@@ -122,11 +124,11 @@ def _viscous(k, visc, s, iso=None):
     nl = build(s["x"], s["y"], np.zeros(2), s["period"], k.radius)
     iso = (not k.anisotropic) if iso is None else iso
     rho = np.zeros(n)
-    kern = (iso, sdet, *g)
+    kern = Kern(iso, sdet, *g)
     P.density_pass(k.shape(0.0), kern, nl.rows, s["x"], s["y"], s["period"], s["m"], n, rho)
     acc = np.zeros((2, n))
     zeros = np.zeros(n, np.int8)
-    props = (s["m"], np.zeros(n), np.zeros(n), zeros, zeros, np.zeros(n))
+    props = Props(s["m"], np.zeros(n), np.zeros(n), zeros, zeros, np.zeros(n))
     P.viscosity_pass(kern, nl.rows, s["x"], s["y"], s["period"], props, s["vx"], s["vy"], rho, n,
                      False, visc.compiled_params({"kernel": k}), acc[0], acc[1])
     return acc
@@ -154,7 +156,7 @@ def _second_moments(pair, dshape, sigma_det, g00, g01, g10, g11, h2, half, d):
             u = g00 * rx + g01 * ry
             v = g10 * rx + g11 * ry
             qq = u * u + v * v
-            kx, _ = pair(rx, ry, 1.0, 0.0, gx, gy, 1.0, 1.0, d * d, qq, qq, (1.0, 0.0, h2))
+            kx, _ = pair(rx, ry, 1.0, 0.0, gx, gy, 1.0, 1.0, d * d, qq, qq, ViscousNumbers(1.0, 0.0, h2))
             dxx -= 0.5 * kx * rx * rx
             dyy -= 0.5 * kx * ry * ry
             dxy -= 0.5 * kx * rx * ry

@@ -80,7 +80,7 @@ def test_fluid_wall_corrector_forces_in_the_annulus_have_no_torque(normal):
         assert tau < 1e-12, tau
     else:
         assert tau > 1e-3, tau
-    width = rows[0].shape[1]
+    width = rows.table.shape[1]
     pgx, pgy, rho = np.zeros((len(p), width)), np.zeros((len(p), width)), np.zeros(len(p))
     st.passes.density_gradient_pass(st.kernel.shape(0.0), st.kern, rows, p.x, p.y, st.period,
                                     p.m, len(p), rho, pgx, pgy)

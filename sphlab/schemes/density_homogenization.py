@@ -211,7 +211,7 @@ class DensityHomogenization(Scheme):
         pair (st.kern's flag), where they are not used."""
         w = self._work
         stored = not st.iso or self.torque_free
-        cols = int(st.nl.rows[1].max(initial=1)) if stored else 1
+        cols = int(st.nl.rows.counts.max(initial=1)) if stored else 1
         rows = len(st.p) if stored else 1
         have = w.get("pgx")
         if have is None or have.shape[0] != rows or have.shape[1] < cols:

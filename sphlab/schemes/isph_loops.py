@@ -36,7 +36,7 @@ def ppe_matrix(kern, rows, x, y, period, m, rho, n, eta2, indptr, indices, data)
     discretisation. K_ab = K_ba (r . grad W is even in (a, b)): symmetric, and positive
     semi-definite with the constant vector as its null space (row sums are 0).
     """
-    table, counts = rows[0], rows[1]
+    table, counts = rows.table, rows.counts
     for a in nb.prange(n):
         start = indptr[a]
         diag = 0.0
@@ -62,7 +62,7 @@ def divergence(kern, rows, x, y, period, props, vx, vy, rho, nf, n, wprm, div):
     wall-wall terms are plain (walls move rigidly: zero, or the plate's shear with the lid).
     """
     table, counts, first = rows
-    m = props[0]
+    m = props.m
     for a in nb.prange(n):
         s = 0.0
         wall_a = a >= nf
@@ -98,7 +98,7 @@ def shifting_terms(kern, rows, x, y, period, props, vx, vy, rho, rho0, nf, wprm,
     slip walls' particles count in grad C only.
     """
     table, counts, first = rows
-    m, noslip = props[0], props[4]
+    m, noslip = props.m, props.noslip
     for a in nb.prange(nf):
         cx = 0.0
         cy = 0.0
@@ -170,7 +170,7 @@ def difference_gradient(kern, rows, x, y, period, props, pr, rho, nf, wprm, outx
     their gradient through the wall model's ``project``.
     """
     table, counts, first = rows
-    m = props[0]
+    m = props.m
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0

@@ -19,13 +19,14 @@ numbers reach its functions as a tuple of floats (``wprm`` for the wall model's 
 ``vprm`` for the viscosity operator's ``pair``: :meth:`sphlab.registry.Plugin.compiled_params`),
 so one compiled loop serves every value.
 
-The read-only inputs travel in small tuples (built by :class:`sphlab.state.State`), so that a
-scheme's step reads as the paper's sequence of operations:
+The read-only inputs travel in small named tuples (:mod:`sphlab.loop_inputs`, built by
+:class:`sphlab.state.State`), so that a scheme's step reads as the paper's sequence of
+operations:
 
-    kern  = (iso, sdet, g00, g01, g10, g11)   the kernel geometry: isotropic?, sigma det G, G
-    rows  = (table, counts, first)            the neighbour table (fluid neighbours first)
-    props = (m, nx, ny, kind, noslip, curv)   per-particle constants: mass, wall normal, flags,
-                                              wall curvature (:mod:`sphlab.walls.surface`)
+    kern  = Kern(iso, sdet, g00, g01, g10, g11)   the kernel geometry: isotropic?, sigma det G, G
+    rows  = Rows(table, counts, first)            the neighbour table (fluid neighbours first)
+    props = Props(m, nx, ny, kind, noslip, curv)  per-particle constants: mass, wall normal,
+                                                  flags, wall curvature (sphlab.walls.surface)
 
 Outputs (and anything a loop writes) are always separate arguments: numba may lose writes
 through arrays unpacked from a tuple inside a ``parallel=True`` loop (numba issue 5872).
@@ -64,8 +65,8 @@ def density_pass(w0, kern, rows, x, y, period, m, n, rho):
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def density_range(w0, kern, rows, x, y, period, m, lo, hi, rho):
     """Eq. 1 for the particles lo <= a < hi (the walls alone: lo = nf, hi = n); w0 = w(0)."""
-    sdet = kern[1]
-    table, counts = rows[0], rows[1]
+    sdet = kern.sdet
+    table, counts = rows.table, rows.counts
     for a in nb.prange(lo, hi):
         s = m[a] * sdet[a] * w0
         for k in range(counts[a]):
@@ -81,8 +82,8 @@ def density_gradient_pass(w0, kern, rows, x, y, period, m, n, rho, pgx, pgy):
     the rows into pgx[a, k], pgy[a, k], for :func:`stored_pressure_pass` at the same
     positions. With two kernels a pair (particles of different orientations) the pair
     geometry is most of the corrector's work: computed once, it serves both passes."""
-    sdet = kern[1]
-    table, counts = rows[0], rows[1]
+    sdet = kern.sdet
+    table, counts = rows.table, rows.counts
     for a in nb.prange(n):
         s = m[a] * sdet[a] * w0
         for k in range(counts[a]):
@@ -100,7 +101,7 @@ def stored_pressure_pass(rows, x, y, period, props, pt, nf, c, wall_own, wprm, p
     """:func:`pressure_pass` from the gradients :func:`density_gradient_pass` stored (the
     positions for the wall normals only)."""
     table, counts, first = rows
-    m = props[0]
+    m = props.m
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
@@ -126,7 +127,7 @@ def corrector_torque(rows, x, y, period, m, pt, nf, c, pg, tau):
     ``pg``, at the tentative positions) and the lever r_ab at the step's positions (x, y),
     about which a step's change of angular momentum is taken (x(t + dt) = x(t) + dt v).
     Each pair's torque is shared equally by its two particles, so sum_a tau_a is the torque."""
-    table, first = rows[0], rows[2]
+    table, first = rows.table, rows.first
     pgx, pgy = pg
     for a in nb.prange(nf):
         s = 0.0
@@ -141,7 +142,7 @@ def corrector_torque(rows, x, y, period, m, pt, nf, c, pg, tau):
 def couple_weights(kern, rows, x, y, xs, ys, period, nf, lever):
     """lever_a = sum_b W_ab (r_ab . r*_ab) over fluid neighbours: the torque about the step's
     positions (r) of unit couple forces W_ab z x r*_ab at the tentative ones (r*)."""
-    table, first = rows[0], rows[2]
+    table, first = rows.table, rows.first
     for a in nb.prange(nf):
         s = 0.0
         for k in range(first[a]):
@@ -162,7 +163,7 @@ def couple_pass(kern, rows, xs, ys, period, m, nf, tau, lever, vx, vy):
     symmetric in (a, b), so sum f = 0 (linear momentum kept) and their torque is
     -sum_a tau_a, the corrector's own, spread over each particle's kernel neighbourhood.
     A particle without fluid neighbours (lever 0) gives nothing; its torque stays."""
-    table, first = rows[0], rows[2]
+    table, first = rows.table, rows.first
     for a in nb.prange(nf):
         ta = tau[a] / lever[a] if lever[a] > 0.0 else 0.0
         sx = 0.0
@@ -191,7 +192,7 @@ def pressure_pass(kern, rows, x, y, period, props, pt, nf, c, wall_own, wprm, ou
     pass through the wall model's ``project`` with the wall's normal at a (``wall_term``).
     """
     table, counts, first = rows
-    m = props[0]
+    m = props.m
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
@@ -221,7 +222,7 @@ def continuity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, dhc, eta2,
     density equals rho_a.
     """
     table, counts, first = rows
-    m = props[0]
+    m = props.m
     for a in nb.prange(nf):
         s = 0.0
         d = 0.0
@@ -259,7 +260,7 @@ def ghost_velocity_pass(kern, rows, x, y, period, vx, vy, nf, n, gvx, gvy):
     the wall surface (halfway between the particles it reflects), not at the wall rows.
     A wall particle without fluid in its support carries the wall's velocity.
     """
-    table, first = rows[0], rows[2]
+    table, first = rows.table, rows.first
     for w in nb.prange(nf, n):
         sw = 0.0
         su = 0.0
@@ -322,17 +323,17 @@ def corrector_iterations(w0, kern, rows, ref, x, y, period, props, ctl, wprm, vx
         shift2 = tentative_move(x, y, vx, vy, dt, xs, ys, ref_x, ref_y, period, nf, walls2)
         if np.sqrt(shift2) > rebuild_shift:
             return it
-        if kern[0] and not torque:
-            density_pass(w0, kern, rows, xs, ys, period, props[0], nd, rho)
+        if kern.iso and not torque:
+            density_pass(w0, kern, rows, xs, ys, period, props.m, nd, rho)
             homogenisation_pressure(rho, rho0, pt, nd)
             pressure_pass(kern, rows, xs, ys, period, props, pt, nf, c, wall_own, wprm, dvx, dvy)
         else:
-            density_gradient_pass(w0, kern, rows, xs, ys, period, props[0], nd, rho, pg[0], pg[1])
+            density_gradient_pass(w0, kern, rows, xs, ys, period, props.m, nd, rho, pg[0], pg[1])
             homogenisation_pressure(rho, rho0, pt, nd)
             stored_pressure_pass(rows, xs, ys, period, props, pt, nf, c, wall_own, wprm, pg[0],
                                  pg[1], dvx, dvy)
             if torque:
-                corrector_torque(rows, x, y, period, props[0], pt, nf, c, pg, tau)
+                corrector_torque(rows, x, y, period, props.m, pt, nf, c, pg, tau)
         for a in range(nf):
             vx[a] += dvx[a]
             vy[a] += dvy[a]

@@ -47,5 +47,5 @@ def wall_term(props, w, rx, ry, fx, fy, wprm):
     """A fluid-wall pair term (fx, fy) through the wall model's ``project``, with the normal of
     wall particle w's wall at the fluid particle, r = (rx, ry) from w
     (:func:`sphlab.walls.surface.wall_normal`: w's own normal on a flat wall)."""
-    nx, ny = wall_normal(props[1], props[2], props[5], w, rx, ry)
+    nx, ny = wall_normal(props.nx, props.ny, props.curv, w, rx, ry)
     return project(fx, fy, nx, ny, wprm)

@@ -242,7 +242,7 @@ class ProjectionISPH(Scheme):
     def matrix(self, st):
         """K (CSR, every particle) at the current positions, densities and neighbour table."""
         p, n, w = st.p, len(st.p), self._work
-        nnz = int(self.loops.row_pointers(st.nl.rows[1], n, w["indptr"]))
+        nnz = int(self.loops.row_pointers(st.nl.rows.counts, n, w["indptr"]))
         indices, data = np.empty(nnz, np.int32), np.empty(nnz)
         h = self.h_mean
         self.loops.ppe_matrix(st.kern, st.nl.rows, p.x, p.y, st.period, p.m, p.rho, n,

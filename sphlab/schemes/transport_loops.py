@@ -58,7 +58,7 @@ def momentum_pass(kern, rows, x, y, period, props, rho, pr, pavg, vel, nf, wall_
     uniform v on any arrangement (sphlab/schemes/transport.py, "stress").
     """
     table, counts, first = rows
-    m = props[0]
+    m = props.m
     vx, vy, tvx, tvy = vel
     for a in nb.prange(nf):
         ra = rho[a]
@@ -107,7 +107,7 @@ def background_pass(kern, rows, x, y, period, props, rho, nf, pb, wall_own, wprm
     & Adams 2013, Eq. 13): b_a = -(p_b / m_a) sum_b (V_a^2 + V_b^2) grad W, over fluid and wall
     neighbours; zero on a uniform lattice, it pushes particles from crowded to sparse places."""
     table, counts, first = rows
-    m = props[0]
+    m = props.m
     for a in nb.prange(nf):
         va = m[a] / rho[a]
         sx = 0.0
@@ -145,7 +145,7 @@ def edac_pressure_pass(kern, rows, x, y, period, props, rho, pr, vx, vy, nf, coe
     own (extrapolated from the fluid, :func:`wall_pressure_pass`) or the mirror p_a.
     """
     table, counts, first = rows
-    m = props[0]
+    m = props.m
     c2, nu_e, eps = coef
     for a in nb.prange(nf):
         ra = rho[a]
@@ -191,7 +191,7 @@ def wall_pressure_pass(kern, rows, x, y, period, rho, vel, nrm, pr, nf, n, out):
     flat wall without a body force, Shepard's zero gradient. 0 without fluid in the support.
     ``vel`` = (vx, vy, gx, gy), g of the fluid only; ``nrm`` = (nx, ny, curv); ``out`` may be
     ``pr`` itself: walls read fluid values only."""
-    table, first = rows[0], rows[2]
+    table, first = rows.table, rows.first
     vx, vy, gx, gy = vel
     nx, ny, curv = nrm
     for w in nb.prange(nf, n):

@@ -27,7 +27,7 @@ if __name__ == "sphlab.schemes.viscous_passes":
 def kernel_coordinates(kern, a, b, rx, ry):
     """qa2 = |G_a r|^2 and qb2 = |G_b r|^2: the pair's squared kernel coordinates in both
     particles' frames (what a viscosity operator's ``pair`` is given)."""
-    g00, g01, g10, g11 = kern[2], kern[3], kern[4], kern[5]
+    g00, g01, g10, g11 = kern.g00, kern.g01, kern.g10, kern.g11
     ua = g00[a] * rx + g01[a] * ry
     va = g10[a] * rx + g11[a] * ry
     ub = g00[b] * rx + g01[b] * ry
@@ -56,7 +56,7 @@ def viscosity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, wall_own, v
     their particles add nothing.
     """
     table, counts, first = rows
-    m, kind, noslip = props[0], props[3], props[4]
+    m, kind, noslip = props.m, props.kind, props.noslip
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0
@@ -101,7 +101,7 @@ def moment_pass(kern, rows, x, y, period, props, rho, nf, wall_own, vprm, sx, sy
     what a ghost extrapolation gives it), a slip wall's adds nothing.
     """
     table, counts, first = rows
-    m, kind, noslip = props[0], props[3], props[4]
+    m, kind, noslip = props.m, props.kind, props.noslip
     for a in nb.prange(nf):
         s = 0.0
         for k in range(first[a]):

@@ -4,12 +4,13 @@ An operator contributes ``pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, qa2,
 -> (ax, ay)``: the acceleration of particle a due to b, with r = r_a - r_b, dv = v_a - v_b,
 (gx, gy) the symmetrised grad_a W_ab, qa2 = |G_a r|^2 and qb2 = |G_b r|^2 the squared kernel
 coordinates of the pair in a's and b's frames, and ``prm`` the operator's
-:meth:`compiled_params`: by default (nu, eta^2 h^2, h^2), an operator with more numbers
-appends them. The kinematic viscosity ``nu`` is the operator's parameter; scenes read it for
-their analytic references.
+:meth:`compiled_params`: by default ``ViscousNumbers(nu, eta2, h2)`` (eta^2 and h^2 as squared
+lengths), read by name; an operator with more numbers returns a named tuple of its own with
+``nu`` first (the engine's moment pass divides by ``prm[0]``). The kinematic viscosity ``nu``
+is the operator's parameter; scenes read it for their analytic references.
 """
 
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 from pydantic import Field
 
@@ -21,6 +22,13 @@ class ViscosityParams(Params):
     nu: float = Field(0.0, ge=0, description="kinematic viscosity")
     # eta^2 in |r|^2 + eta^2 keeps the operator finite for coincident particles (in h^2).
     eta2: float = Field(0.01, gt=0, description="regulariser of 1/|r|^2, in h^2")
+
+
+class ViscousNumbers(NamedTuple):
+    """A viscosity operator's numbers as its compiled ``pair`` reads them."""
+    nu: float  # kinematic viscosity
+    eta2: float  # the regulariser eta^2 of 1 / (|r|^2 + eta^2), a squared length
+    h2: float  # the kernel's h^2
 
 
 class Viscosity(Plugin):
@@ -39,4 +47,4 @@ class Viscosity(Plugin):
     def compiled_params(self, plugins: dict) -> tuple[float, ...]:
         """(nu, eta^2 as a squared length, h^2): eta2 is given in units of h^2."""
         h = plugins["kernel"].params.h
-        return (self.params.nu, self.params.eta2 * h * h, h * h)
+        return ViscousNumbers(self.params.nu, self.params.eta2 * h * h, h * h)

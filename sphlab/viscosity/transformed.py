@@ -40,9 +40,9 @@ def transform_coefficient(rx, ry, qa2, qb2, h2):
 
 @nb.njit(cache=True, inline="always")
 def transformed_pair(rx, ry, dvx, dvy, gx, gy, rho_a, rho_b, m_b, qa2, qb2, prm):
-    """prm = (nu, eta^2, h^2) (Viscosity.compiled_params)."""
-    k = transform_coefficient(rx, ry, qa2, qb2, prm[2]) * morris_factor(
-        rx, ry, gx, gy, rho_a, rho_b, m_b, prm[0], prm[1])
+    """prm: ViscousNumbers (nu, eta2, h2; Viscosity.compiled_params)."""
+    k = transform_coefficient(rx, ry, qa2, qb2, prm.h2) * morris_factor(
+        rx, ry, gx, gy, rho_a, rho_b, m_b, prm.nu, prm.eta2)
     return k * dvx, k * dvy
 
 

@@ -11,7 +11,7 @@ from sphlab.state import State
 from sphlab.testing import check_scene, check_wall_model
 from sphlab_plate import PartialSlipWall, StoppedPlate
 from sphlab_plate.scene import StoppedPlateParams, stopped_plate_profile
-from sphlab_plate.walls import PartialSlipParams, project_partial
+from sphlab_plate.walls import PartialSlipNumbers, PartialSlipParams, project_partial
 
 # A small stopped-plate channel at a large viscosity, which the scheme's own numerical
 # viscosity (~0.05 for the circular kernel at h = dx) barely changes.
@@ -48,7 +48,7 @@ def test_partial_slip_lies_between_normal_only_and_full():
     """keep scales the tangential part and leaves the normal part: (1, 2) against the normal
     (0, 1) keeps y = 2 and has x = keep."""
     for keep in (0.0, 0.3, 1.0):
-        assert project_partial(1.0, 2.0, 0.0, 1.0, (keep,)) == (keep, 2.0)
+        assert project_partial(1.0, 2.0, 0.0, 1.0, PartialSlipNumbers(keep)) == (keep, 2.0)
     assert PartialSlipWall(PartialSlipParams(keep=0.3)).compiled_params({}) == (0.3,)
 
 

@@ -33,7 +33,7 @@ def shift_pass(kern, rows, x, y, period, props, rho, nf, wall_own, coef, r_tic, 
     term) pushes apart pairs closer than dx.
     """
     table, counts, _ = rows
-    m = props[0]
+    m = props.m
     for a in nb.prange(nf):
         sx = 0.0
         sy = 0.0

@@ -1,9 +1,11 @@
 """A partial-slip wall: the wall-normal part of a fluid-wall corrector term and a fraction
 ``keep`` of its tangential part (keep = 0 is sphlab's ``normal_only``, keep = 1 its ``full``).
 
-``keep`` reaches the compiled ``project`` at run time as ``prm[0]``
+``keep`` reaches the compiled ``project`` at run time as ``prm.keep``
 (:meth:`PartialSlipWall.compiled_params`), so every value runs the same compiled loops.
 """
+
+from typing import NamedTuple
 
 import numba as nb
 from pydantic import Field
@@ -17,10 +19,15 @@ class PartialSlipParams(WallParams):
     keep: float = Field(0.5, ge=0, le=1, description="fraction of the tangential corrector term kept")
 
 
+class PartialSlipNumbers(NamedTuple):
+    """What the compiled ``project`` reads."""
+    keep: float
+
+
 @nb.njit(cache=True, inline="always")
 def project_partial(cx, cy, nx, ny, prm):
-    """c.n n + keep (c - c.n n), with (nx, ny) the wall particle's unit normal, keep = prm[0]."""
-    keep = prm[0]
+    """c.n n + keep (c - c.n n), with (nx, ny) the wall particle's unit normal."""
+    keep = prm.keep
     c = cx * nx + cy * ny
     return c * nx + keep * (cx - c * nx), c * ny + keep * (cy - c * ny)
 
@@ -32,4 +39,4 @@ class PartialSlipWall(WallModel):
     project = staticmethod(project_partial)
 
     def compiled_params(self, plugins):
-        return (self.params.keep,)
+        return PartialSlipNumbers(self.params.keep)
