@@ -34,13 +34,13 @@ CONTRACT_CHANGES = {
 }
 
 
-
 def compiled_floats(values: tuple) -> tuple:
     """A plugin's :meth:`Plugin.compiled_params` as floats, a named tuple kept as its own type
     (its fields are what its compiled functions read), so that numba types them one way per
     plugin whatever numbers a config gives."""
     floats = (float(v) for v in values)
     return type(values)(*floats) if hasattr(values, "_fields") else tuple(floats)
+
 
 class Plugin:
     """Base of all plugins. Subclasses set ``name``, ``description`` and ``Params``, and may

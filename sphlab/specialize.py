@@ -20,8 +20,8 @@ own (a scheme with loops of its own) and bind the same plugin functions: :func:`
 
 from __future__ import annotations
 
-import hashlib
 import ast
+import hashlib
 import importlib.util
 import sys
 from pathlib import Path
@@ -120,7 +120,8 @@ def engine_passes(kernel, wall_model, viscosity) -> SimpleNamespace:
     functions = plugin_functions(kernel, wall_model, viscosity)
     modules = [passes_for(t, **functions) for t in (TEMPLATE, VISCOUS_TEMPLATE)]
     key = tuple(m.__name__ for m in modules)
-    if key not in _ENGINES:
-        _ENGINES[key] = SimpleNamespace(**{name: fn for m in modules for name, fn in vars(m).items()
-                                           if isinstance(fn, Dispatcher) and fn.__module__ == m.__name__})
+    if key not in _ENGINES:  # each module's own loops, not what it imports
+        _ENGINES[key] = SimpleNamespace(**{
+            name: fn for m in modules for name, fn in vars(m).items()
+            if isinstance(fn, Dispatcher) and fn.__module__ == m.__name__})
     return _ENGINES[key]
