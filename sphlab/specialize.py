@@ -3,13 +3,14 @@
 numba inlines a jitted function that a jitted loop reaches as a *global*, and caches the loop
 on disk; a loop that takes the function as an *argument* is specialised too, but its cache
 never hits in a new process (the argument's type is the dispatcher object). So loops live in a
-template file (sphlab's own: sphlab/schemes/passes.py) whose plugin functions are globals bound
-in one marked block, and this module writes, per combination of plugins, a copy of the template
-with that block binding them and, after it, the pair geometry all templates share
+template file (sphlab's own: sphlab/schemes/passes.py and viscous_passes.py) whose plugin
+functions are globals bound in one marked block, and this module writes, per combination of the
+plugin functions a template's code reads, a copy of the template with that block binding them
+and, after it, the pair geometry all templates share
 (sphlab/schemes/prelude.py: ``FAST``, ``pair_w``, ``pair_geometry``, ``wall_term``), imports
 it, and lets numba cache it like any module. A plugin's
-numbers are not part of the binding: they reach its functions as a tuple of floats at call
-time (:meth:`sphlab.registry.Plugin.compiled_params`), so one copy serves every value.
+numbers are not part of the binding: they reach its functions as a (named) tuple of floats at
+call time (:meth:`sphlab.registry.Plugin.compiled_params`), so one copy serves every value.
 
 The copies live in :func:`sphlab.cache.specialized_dir`, named by a hash of the template, the
 bindings, numba's version and the source of every package a bound function comes from
@@ -64,8 +65,9 @@ def binding(alias: str, fn) -> tuple[str, str]:
 
 
 def names_in(source: str) -> set[str]:
-    """The names the code of ``source`` reads (not its comments or docstrings)."""
-    return {node.id for node in ast.walk(ast.parse(source)) if isinstance(node, ast.Name)}
+    """The names the code of ``source`` reads (not its comments, docstrings or assignments)."""
+    return {node.id for node in ast.walk(ast.parse(source))
+            if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Load)}
 
 
 def passes_for(template: str | Path = TEMPLATE, **functions):
@@ -120,8 +122,13 @@ def engine_passes(kernel, wall_model, viscosity) -> SimpleNamespace:
     functions = plugin_functions(kernel, wall_model, viscosity)
     modules = [passes_for(t, **functions) for t in (TEMPLATE, VISCOUS_TEMPLATE)]
     key = tuple(m.__name__ for m in modules)
-    if key not in _ENGINES:  # each module's own loops, not what it imports
-        _ENGINES[key] = SimpleNamespace(**{
-            name: fn for m in modules for name, fn in vars(m).items()
-            if isinstance(fn, Dispatcher) and fn.__module__ == m.__name__})
+    if key not in _ENGINES:
+        # the loops each module defines, not the plugin functions and helpers it imports
+        loops = [{name: fn for name, fn in vars(m).items()
+                  if isinstance(fn, Dispatcher) and fn.__module__ == m.__name__} for m in modules]
+        shared = set(loops[0]) & set(loops[1])
+        spliced = {n.name for n in ast.walk(ast.parse(prelude())) if isinstance(n, ast.FunctionDef)}
+        assert shared <= spliced, f"both engine templates define {sorted(shared - spliced)}"
+        _ENGINES[key] = SimpleNamespace(**loops[0], **{k: v for k, v in loops[1].items()
+                                                       if k not in shared})
     return _ENGINES[key]

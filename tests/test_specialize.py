@@ -123,6 +123,13 @@ def test_a_template_binds_only_the_plugin_functions_it_names(tmp_path, monkeypat
     morris, none = registry("viscosity").get("morris")(), registry("viscosity").get("none")()
     loops = passes_for(template, **plugin_functions(kernel, wall, morris))
     assert passes_for(template, **plugin_functions(kernel, wall, none)) is loops
+    # a name only assigned is no use of the operator; a read in a nested function is one
+    shadow, nested = tmp_path / "shadow.py", tmp_path / "nested.py"
+    shadow.write_text(TEMPLATE + "\n\ndef local():\n    pair = 1.0\n    return 0.0\n")
+    nested.write_text(TEMPLATE + "\n\ndef outer():\n    def inner(f=pair):\n        return f\n"
+                      "    return inner\n")
+    assert "pair" not in vars(passes_for(shadow, **plugin_functions(kernel, wall, morris)))
+    assert vars(passes_for(nested, **plugin_functions(kernel, wall, morris)))["pair"] is morris.pair
     assert "pair" not in vars(loops) and vars(loops)["project"] is wall.project
     a, b = engine_passes(kernel, wall, morris), engine_passes(kernel, wall, none)
     assert a.pressure_pass is b.pressure_pass and a.corrector_iterations is b.corrector_iterations

@@ -156,7 +156,8 @@ def _second_moments(pair, dshape, sigma_det, g00, g01, g10, g11, h2, half, d):
             u = g00 * rx + g01 * ry
             v = g10 * rx + g11 * ry
             qq = u * u + v * v
-            kx, _ = pair(rx, ry, 1.0, 0.0, gx, gy, 1.0, 1.0, d * d, qq, qq, ViscousNumbers(1.0, 0.0, h2))
+            kx, _ = pair(rx, ry, 1.0, 0.0, gx, gy, 1.0, 1.0, d * d, qq, qq,
+                         ViscousNumbers(1.0, 0.0, h2))
             dxx -= 0.5 * kx * rx * rx
             dyy -= 0.5 * kx * ry * ry
             dxy -= 0.5 * kx * rx * ry

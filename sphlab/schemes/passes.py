@@ -15,7 +15,7 @@ copy of this file with that block binding them, and imports the copy; this file 
 imported as ``sphlab.schemes.passes`` (it refuses), so no loop can run with a binding nobody
 chose. The viscosity operator's ``pair`` is bound into the viscous loops of
 sphlab/schemes/viscous_passes.py alone, which ``engine_passes`` serves beside these. A plugin's
-numbers reach its functions as a tuple of floats (``wprm`` for the wall model's ``project``,
+numbers reach its functions as a (named) tuple of floats (``wprm`` for the wall model's ``project``,
 ``vprm`` for the viscosity operator's ``pair``: :meth:`sphlab.registry.Plugin.compiled_params`),
 so one compiled loop serves every value.
 

@@ -168,7 +168,8 @@ def _in_order(firsts: pd.DataFrame, channel: tuple) -> list[tuple]:
     seen = list(dict.fromkeys(keys))
     raw = firsts[channel[0]] if len(channel) == 1 else None
     num = pd.to_numeric(raw, errors="coerce") if raw is not None else None
-    if raw is None or (num.isna() & raw.notna()).any() or raw.map(lambda v: isinstance(v, bool)).any():
+    names = raw is None or (num.isna() & raw.notna()).any()
+    if names or raw.map(lambda v: isinstance(v, bool)).any():  # on / off keeps the study's order
         return seen
     rank = dict(zip(keys, num.fillna(-np.inf)))
     return sorted(seen, key=rank.__getitem__)
@@ -537,11 +538,11 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
             marker, color = STATUS_STYLE[names[int(rank)]]
             ax.scatter(cell["_x"], cell["_y"], marker=marker, color=color, s=60,
                        label=names[int(rank)])
-        for cats, col, set_ticks in ((xcats, "_x", ax.set_xticks), (ycats, "_y", ax.set_yticks)):
+        for cats, col, axis in ((xcats, "_x", ax.xaxis), (ycats, "_y", ax.yaxis)):
             if cats:
-                set_ticks(range(len(cats)), cats, fontsize=7)
+                axis.set_ticks(range(len(cats)), cats, fontsize=7)
             else:
-                _grid_ticks(ax.xaxis if col == "_x" else ax.yaxis, sub[col])
+                _grid_ticks(axis, sub[col])
         ax.set_xlabel(readable(opts.x), fontsize=8)
         ax.set_ylabel(readable(opts.y), fontsize=8)
         ax.set_title(_panel_title(sub, cols if groups else []), fontsize=8)

@@ -49,7 +49,8 @@ def test_partial_slip_lies_between_normal_only_and_full():
     (0, 1) keeps y = 2 and has x = keep."""
     for keep in (0.0, 0.3, 1.0):
         assert project_partial(1.0, 2.0, 0.0, 1.0, PartialSlipNumbers(keep)) == (keep, 2.0)
-    assert PartialSlipWall(PartialSlipParams(keep=0.3)).compiled_params({}) == (0.3,)
+    numbers = PartialSlipWall(PartialSlipParams(keep=0.3)).compiled_params({})
+    assert type(numbers) is PartialSlipNumbers and numbers.keep == 0.3
 
 
 def test_the_plate_starts_and_stops(tmp_path):
