@@ -279,7 +279,7 @@ def corrector(x, y, m, h, reps, engine, cref, skin=0.0):
     zeros = np.zeros(n)
     dvx, dvy = np.empty(n), np.empty(n)
 
-    kern = Kern(True, sdet, *g)
+    kern = Kern.of(True, sdet, *g)
     props = Props(m, zeros, zeros, np.zeros(n, np.int8), np.zeros(n, np.int8), zeros)
     w0 = kernel.shape(0.0)
 

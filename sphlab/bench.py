@@ -325,7 +325,7 @@ def sphlab_density(x, y, m, h: float, reps: int, engine=None, cref=None):
     nl = NeighborList(kernel.support * h).allocate(x, y, origin, period)
 
     def density():
-        density_pass(w0, Kern(True, sdet, *g), nl.rows, x, y, period, m, n, rho)
+        density_pass(w0, Kern.of(True, sdet, *g), nl.rows, x, y, period, m, n, rho)
 
     def search_density():
         nl.update(x, y, origin, period, force=True)

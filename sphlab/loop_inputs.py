@@ -10,18 +10,46 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from numba.extending import overload
 
 
 class Kern(NamedTuple):
-    """The kernel geometry (:attr:`sphlab.state.State.kern`): ``iso`` tells the pair
-    symmetrisation that W(r; G_a) = W(r; G_b) for every pair (one evaluation serves both),
-    ``sdet`` is sigma det G, and G = [[g00, g01], [g10, g11]] per particle."""
-    iso: bool
+    """The kernel geometry (:attr:`sphlab.state.State.kern`): ``sdet`` is sigma det G and
+    G = [[g00, g01], [g10, g11]] per particle. Its type says how a pair's kernel is made
+    (:func:`single_kernel`): a ``Kern`` symmetrises the two particles' kernels; a
+    :class:`OneKern` (same fields) is one whose particles share one kernel, evaluated once.
+    Build it with :meth:`of`."""
     sdet: np.ndarray
     g00: np.ndarray
     g01: np.ndarray
     g10: np.ndarray
     g11: np.ndarray
+
+    @classmethod
+    def of(cls, iso: bool, sdet, g00, g01, g10, g11) -> "Kern":
+        """The geometry for the loops: a :class:`OneKern` when ``iso`` (W(r; G_a) = W(r; G_b)
+        for every pair: a circular kernel, or one G for every particle), else a Kern."""
+        return (OneKern if iso else Kern)(sdet, g00, g01, g10, g11)
+
+
+class OneKern(Kern):
+    """A :class:`Kern` whose particles share one kernel. numba types it apart from a Kern,
+    so :func:`single_kernel` is a constant in every loop compiled for either, and no pair sum
+    branches on it: with a run-time flag in the inner loop, LLVM neither unswitched nor
+    vectorised the sums (docs/performance.md)."""
+    __slots__ = ()
+
+
+def single_kernel(kern) -> bool:
+    """Whether one kernel evaluation serves both particles of every pair: a compile-time
+    constant of ``kern``'s type (True for a :class:`OneKern`)."""
+    return isinstance(kern, OneKern)
+
+
+@overload(single_kernel)
+def _single_kernel(kern):
+    one = getattr(kern, "instance_class", None) is OneKern
+    return lambda kern: one
 
 
 class Rows(NamedTuple):

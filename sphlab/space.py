@@ -35,10 +35,13 @@ class Domain:
 
 @nb.njit(cache=True, inline="always")
 def min_image(d, period):
-    """Minimum-image component of a displacement along an axis of the given period."""
-    if period > 0.0:
-        d -= period * np.rint(d / period)
-    return d
+    """Minimum-image component of a displacement along an axis of the given period (an open
+    axis: period 0)."""
+    # Selects, not a branch, so that the pair loops around it stay vectorisable; the same
+    # arithmetic as the branch on either side.
+    p = period if period > 0.0 else 1.0
+    w = d - p * np.rint(d / p)
+    return w if period > 0.0 else d
 
 
 @nb.njit(cache=True, inline="always")

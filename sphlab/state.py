@@ -96,7 +96,7 @@ class State:
         one evaluation serves both: a circular kernel, or an elliptic one whose particles all
         share one G (a fixed orientation), where the mean of two equal kernels is that kernel.
         """
-        return Kern(self.iso, self.sdet, *self.g)
+        return Kern.of(self.iso, self.sdet, *self.g)
 
     @property
     def props(self) -> Props:

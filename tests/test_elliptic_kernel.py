@@ -175,7 +175,7 @@ def evaluate(kernel, s, nf, period=(0.0, 0.0), visc=None, iso=None, rho0=1.0):
     nl = build(x, y, np.zeros(2), period, kernel.radius, n_first=nf)  # fluid first in each row
     iso = (not kernel.anisotropic) if iso is None else iso
     rho, pt = np.zeros(n), np.zeros(n)
-    kern = Kern(iso, sdet, *g)
+    kern = Kern.of(iso, sdet, *g)
     props = Props(s["m"], s["nx"], s["ny"], s["kind"], s["noslip"], np.zeros(n))  # flat walls
     P.density_pass(kernel.shape(0.0), kern, nl.rows, x, y, period, s["m"], n, rho)
     P.homogenisation_pressure(rho, rho0, pt, n)

@@ -124,7 +124,7 @@ def _viscous(k, visc, s, iso=None):
     nl = build(s["x"], s["y"], np.zeros(2), s["period"], k.radius)
     iso = (not k.anisotropic) if iso is None else iso
     rho = np.zeros(n)
-    kern = Kern(iso, sdet, *g)
+    kern = Kern.of(iso, sdet, *g)
     P.density_pass(k.shape(0.0), kern, nl.rows, s["x"], s["y"], s["period"], s["m"], n, rho)
     acc = np.zeros((2, n))
     zeros = np.zeros(n, np.int8)

@@ -23,7 +23,8 @@ The read-only inputs travel in small named tuples (:mod:`sphlab.loop_inputs`, bu
 :class:`sphlab.state.State`), so that a scheme's step reads as the paper's sequence of
 operations:
 
-    kern  = Kern(iso, sdet, g00, g01, g10, g11)   the kernel geometry: isotropic?, sigma det G, G
+    kern  = Kern(sdet, g00, g01, g10, g11)        the kernel geometry: sigma det G, G (a OneKern:
+                                                  one kernel for every pair, evaluated once)
     rows  = Rows(table, counts, first)            the neighbour table (fluid neighbours first)
     props = Props(m, nx, ny, kind, noslip, curv)  per-particle constants: mass, wall normal,
                                                   flags, wall curvature (sphlab.walls.surface)
@@ -82,17 +83,35 @@ def density_gradient_pass(w0, kern, rows, x, y, period, m, n, rho, pgx, pgy):
     the rows into pgx[a, k], pgy[a, k], for :func:`stored_pressure_pass` at the same
     positions. With two kernels a pair (particles of different orientations) the pair
     geometry is most of the corrector's work: computed once, it serves both passes."""
-    sdet = kern.sdet
+    # Two loops with the kernel's one-or-two as a literal: with pair_w and pair_geometry (or
+    # single_kernel) in a loop that stores per pair, LLVM kept the loop scalar (3.3x slower).
+    sdet, g00, g01, g10, g11 = kern.sdet, kern.g00, kern.g01, kern.g10, kern.g11
     table, counts = rows.table, rows.counts
-    for a in nb.prange(n):
-        s = m[a] * sdet[a] * w0
-        for k in range(counts[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            s += m[b] * pair_w(kern, a, b, rx, ry)
-            pgx[a, k] = gx
-            pgy[a, k] = gy
-        rho[a] = s
+    if single_kernel(kern):
+        for a in nb.prange(n):
+            rho[a] = _gradient_row(True, a, w0, sdet, g00, g01, g10, g11, table, counts, x, y,
+                                   period, m, pgx, pgy)
+    else:
+        for a in nb.prange(n):
+            rho[a] = _gradient_row(False, a, w0, sdet, g00, g01, g10, g11, table, counts, x, y,
+                                   period, m, pgx, pgy)
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def _gradient_row(one, a, w0, sdet, g00, g01, g10, g11, table, counts, x, y, period, m, pgx,
+                  pgy):
+    """Row a of :func:`density_gradient_pass`: stores the pair gradients, returns rho_a."""
+    s = m[a] * sdet[a] * w0
+    for k in range(counts[a]):
+        b = table[a, k]
+        rx, ry = displacement(x[a], y[a], x[b], y[b], period)
+        gx, gy = sym_grad(dshape, one, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+                          g00[b], g01[b], g10[b], g11[b])
+        s += m[b] * sym_w(shape, one, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+                          g00[b], g01[b], g10[b], g11[b])
+        pgx[a, k] = gx
+        pgy[a, k] = gy
+    return s
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -230,9 +249,10 @@ def continuity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, dhc, eta2,
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             s += m[b] * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy)
-            if dhc > 0.0:
-                d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
-                      / (rx * rx + ry * ry + eta2))
+            # summed at dhc = 0 too (finite: eta2 > 0), where dhc * d drops it: a branch on
+            # dhc here kept the loop from vectorising
+            d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
+                  / (rx * rx + ry * ry + eta2))
         for k in range(first[a], counts[a]):
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
@@ -323,7 +343,7 @@ def corrector_iterations(w0, kern, rows, ref, x, y, period, props, ctl, wprm, vx
         shift2 = tentative_move(x, y, vx, vy, dt, xs, ys, ref_x, ref_y, period, nf, walls2)
         if np.sqrt(shift2) > rebuild_shift:
             return it
-        if kern.iso and not torque:
+        if single_kernel(kern) and not torque:
             density_pass(w0, kern, rows, xs, ys, period, props.m, nd, rho)
             homogenisation_pressure(rho, rho0, pt, nd)
             pressure_pass(kern, rows, xs, ys, period, props, pt, nf, c, wall_own, wprm, dvx, dvy)

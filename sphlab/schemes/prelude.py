@@ -13,6 +13,7 @@ if __name__ == "sphlab.schemes.prelude":
                       "sphlab.specialize.passes_for, never imported")
 
 # --- prelude: sphlab.specialize copies the lines below into every specialised template
+from sphlab.loop_inputs import single_kernel  # noqa: E402
 from sphlab.space import displacement  # noqa: E402
 from sphlab.walls.surface import wall_normal  # noqa: E402
 
@@ -26,8 +27,9 @@ FAST = {"reassoc"}
 @nb.njit(cache=True, inline="always", fastmath=FAST)
 def pair_w(kern, a, b, rx, ry):
     """W_ab, symmetrised as the kernel's ``pair`` parameter says (``sym_w``)."""
-    iso, sdet, g00, g01, g10, g11 = kern
-    return sym_w(shape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+    one, sdet = single_kernel(kern), kern.sdet
+    g00, g01, g10, g11 = kern.g00, kern.g01, kern.g10, kern.g11
+    return sym_w(shape, one, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
                  g00[b], g01[b], g10[b], g11[b])
 
 
@@ -35,9 +37,10 @@ def pair_w(kern, a, b, rx, ry):
 def pair_geometry(kern, a, b, x, y, period):
     """r_ab = r_a - r_b under the minimum image, and grad_a W_ab (antisymmetric in a, b for
     either symmetrisation, ``sym_grad``): (rx, ry, gx, gy)."""
-    iso, sdet, g00, g01, g10, g11 = kern
+    one, sdet = single_kernel(kern), kern.sdet
+    g00, g01, g10, g11 = kern.g00, kern.g01, kern.g10, kern.g11
     rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-    gx, gy = sym_grad(dshape, iso, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
+    gx, gy = sym_grad(dshape, one, rx, ry, sdet[a], sdet[b], g00[a], g01[a], g10[a], g11[a],
                       g00[b], g01[b], g10[b], g11[b])
     return rx, ry, gx, gy
 
