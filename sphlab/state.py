@@ -90,11 +90,10 @@ class State:
 
     @property
     def kern(self) -> Kern:
-        """The kernel geometry the passes read: (one G?, sigma det G, G00, G01, G10, G11).
-
-        The flag tells the pair symmetrisation that W(r; G_a) = W(r; G_b) for every pair, so
-        one evaluation serves both: a circular kernel, or an elliptic one whose particles all
-        share one G (a fixed orientation), where the mean of two equal kernels is that kernel.
+        """The kernel geometry the passes read: (sigma det G, G00, G01, G10, G11), a
+        :class:`OneKern` when W(r; G_a) = W(r; G_b) for every pair (``iso``), so that one
+        evaluation serves both: a circular kernel, or an elliptic one whose particles all share
+        one G (a fixed orientation), where the mean of two equal kernels is that kernel.
         """
         return Kern.of(self.iso, self.sdet, *self.g)
 

@@ -75,25 +75,54 @@ def _single(kern):
     return single_kernel(kern)
 
 
-def test_one_kernel_is_a_type_and_its_loops_agree_with_the_general_ones():
-    """Whether a pair's kernel is evaluated once is the geometry's type (a constant in the
-    loops); for a circular kernel the loops compiled for a OneKern (one evaluation) and for a
-    Kern (the mean of the two particles' equal kernels) agree to round-off, on a jittered
-    periodic patch."""
-    plugins = assemble(load_config(ROOT / "configs" / "taylor_green.yaml",
-                                   ["scene.length=12", "scene.start=lattice"]))
+def _elliptic_patch(theta_spread):
+    """A jittered periodic Taylor-Green patch with the elliptic kernel (f = 0.6), its axes at
+    one angle plus a random spread, the tensors filled from them; (state, x, y, pt)."""
+    plugins = assemble(load_config(ROOT / "configs" / "taylor_green.yaml", [
+        "scene.length=12", "scene.start=lattice", "kernel.name=elliptic", "kernel.f=0.6",
+        "viscosity.name=transformed"]))
     st = State.from_plugins(plugins)
-    one = st.kern
-    general = Kern(*one)
-    assert type(Kern.of(False, *one)) is Kern and type(Kern.of(True, *one)) is OneKern
-    assert _single(one) and not _single(general)
-    p, n, w0 = st.p, len(st.p), plugins["kernel"].shape(0.0)
-    rng = np.random.default_rng(1)
-    x, y = p.x + rng.uniform(-0.1, 0.1, n), p.y + rng.uniform(-0.1, 0.1, n)
+    n, rng = len(st.p), np.random.default_rng(1)
+    st.p.theta[:] = 0.4 + theta_spread * rng.uniform(-1.0, 1.0, n)
+    st.update_tensor(force=True)
+    x, y = st.p.x + rng.uniform(-0.1, 0.1, n), st.p.y + rng.uniform(-0.1, 0.1, n)
     st.nl.update(x, y, st.origin, st.period, force=True)
-    rho = {}
-    for name, kern in (("one", one), ("general", general)):
-        rho[name] = np.empty(n)
-        st.passes.density_pass(w0, kern, st.nl.rows, x, y, st.period, p.m, n, rho[name])
-    assert np.abs(rho["one"] - rho["general"]).max() <= 1e-14 * rho["general"].max()
-    assert rho["general"].std() > 1e-3 * rho["general"].mean()  # the jitter shows in rho
+    return st, x, y, rng.uniform(0.5, 1.5, n)
+
+
+def _passes(st, kern, x, y, pt):
+    """rho from the density pass and from the stored-gradient pass, and the correction from
+    the pressure pass and from the stored gradients."""
+    n, w0, P = len(st.p), st.kernel.shape(0.0), st.passes
+    rho, rho_g, out, out_g = np.empty(n), np.empty(n), np.zeros((2, n)), np.zeros((2, n))
+    cap = st.nl.rows.table.shape[1]
+    pgx, pgy = np.empty((n, cap)), np.empty((n, cap))
+    P.density_pass(w0, kern, st.nl.rows, x, y, st.period, st.p.m, n, rho)
+    P.density_gradient_pass(w0, kern, st.nl.rows, x, y, st.period, st.p.m, n, rho_g, pgx, pgy)
+    P.pressure_pass(kern, st.nl.rows, x, y, st.period, st.props, pt, n, 1.0, False, st.wall_prm,
+                    out[0], out[1])
+    P.stored_pressure_pass(st.nl.rows, x, y, st.period, st.props, pt, n, 1.0, False,
+                           st.wall_prm, pgx, pgy, out_g[0], out_g[1])
+    return rho, rho_g, out, out_g
+
+
+def test_one_kernel_is_a_type_and_agrees_with_two_where_the_kernels_are_equal():
+    """Whether a pair's kernel is evaluated once is the geometry's type (a constant in the
+    loops). With every particle's axes at one angle the two kinds agree to round-off, in the
+    plain and the stored-gradient passes alike; with the axes spread they do not (one kernel
+    is then the wrong pair kernel), while each kind's stored-gradient passes still equal its
+    plain ones."""
+    st, x, y, pt = _elliptic_patch(0.0)
+    one = st.kern
+    assert type(one) is OneKern and _single(one) and not _single(Kern(*one))
+    assert type(Kern.of(False, *one)) is Kern and type(Kern.of(True, *one)) is OneKern
+    for a, b in zip(_passes(st, one, x, y, pt), _passes(st, Kern(*one), x, y, pt)):
+        assert np.abs(a - b).max() <= 1e-13 * np.abs(b).max()
+    st, x, y, pt = _elliptic_patch(0.5)
+    assert type(st.kern) is Kern
+    two, forced = _passes(st, st.kern, x, y, pt), _passes(st, OneKern(*st.kern), x, y, pt)
+    for got in (two, forced):
+        rho, rho_g, out, out_g = got
+        assert np.abs(rho_g - rho).max() <= 1e-13 * rho.max()
+        assert np.abs(out_g - out).max() <= 1e-12 * np.abs(out).max()
+    assert np.abs(forced[0] - two[0]).max() > 1e-3 * two[0].max()

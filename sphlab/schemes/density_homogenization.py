@@ -208,7 +208,7 @@ class DensityHomogenization(Scheme):
     def _pair_gradients(self, st) -> tuple:
         """(pgx, pgy) for the corrector's stored pair gradients, one column per entry of the
         longest row (grown as the rows grow); a 1 x 1 placeholder when one kernel serves a
-        pair (st.kern's flag), where they are not used."""
+        pair (st.kern a OneKern), where they are not used."""
         w = self._work
         stored = not st.iso or self.torque_free
         cols = int(st.nl.rows.counts.max(initial=1)) if stored else 1

@@ -84,7 +84,7 @@ def density_gradient_pass(w0, kern, rows, x, y, period, m, n, rho, pgx, pgy):
     positions. With two kernels a pair (particles of different orientations) the pair
     geometry is most of the corrector's work: computed once, it serves both passes."""
     # Two loops with the kernel's one-or-two as a literal: with pair_w and pair_geometry (or
-    # single_kernel) in a loop that stores per pair, LLVM kept the loop scalar (3.3x slower).
+    # single_kernel) in a loop that stores per pair, LLVM kept the loop scalar (3.1x slower).
     sdet, g00, g01, g10, g11 = kern.sdet, kern.g00, kern.g01, kern.g10, kern.g11
     table, counts = rows.table, rows.counts
     if single_kernel(kern):
@@ -249,8 +249,8 @@ def continuity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, dhc, eta2,
             b = table[a, k]
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             s += m[b] * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy)
-            # summed at dhc = 0 too (finite: eta2 > 0), where dhc * d drops it: a branch on
-            # dhc here kept the loop from vectorising
+            # summed at dhc = 0 too, where the select below drops it: a branch on dhc here
+            # kept the loop from vectorising
             d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
                   / (rx * rx + ry * ry + eta2))
         for k in range(first[a], counts[a]):
@@ -258,7 +258,7 @@ def continuity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, dhc, eta2,
             rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
             px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
             s += m[b] * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py)
-        drho[a] = s + dhc * d
+        drho[a] = s + (dhc * d if dhc > 0.0 else 0.0)  # d is summed unconditionally
 
 
 @nb.njit(cache=True)
@@ -322,7 +322,7 @@ def corrector_iterations(w0, kern, rows, ref, x, y, period, props, ctl, wprm, vx
     are summed for the walls too when their own density enters the wall terms (``wall_own``);
     with the mirror they would never be read.
 
-    With two kernels a pair (``kern``'s flag False: orientations differ) the density pass
+    With two kernels a pair (``kern`` a Kern, not a OneKern: orientations differ) the density pass
     stores each pair's gradient in ``pg`` = (pgx, pgy), arrays of at least the rows' longest
     count as columns, and the correction reads them; else ``pg`` is not touched. With
     ``torque`` (a torque-free corrector) the gradients are always stored, and each
