@@ -64,6 +64,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from . import vector_check
 from .errors import UserError
 from .loop_inputs import Kern
 
@@ -916,8 +917,12 @@ def _bench(args) -> int:
     command = " ".join(cref.command) if cref else "none"
     if cref is not None and cref.vector_gain is not None:
         command += f" (vectorised: {cref.vector_gain:.2f}x its scalar build)"
+    packed, why_scalar = vector_check.check()
+    if why_scalar:
+        notes.append(why_scalar)
+    mine = "" if packed is None else f"; sphlab's density loop: {packed} packed AVX instructions"
     print(f"sphlab bench{' --quick' if quick else ''}: {_cores()} cores, numba "
-          f"{numba.__version__}, load {_load()}; C reference: {command}",
+          f"{numba.__version__}, load {_load()}; C reference: {command}{mine}",
           file=sys.stderr)
     if quick:
         cases = density_cases([10_000], [1.0, 1.3], {(10_000, 1.0)}, cref, quick)

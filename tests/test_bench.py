@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
 
-from sphlab import bench
+from sphlab import bench, vector_check
 from sphlab.cli import main
 
 REQUIRED = {"case", "n_particles", "h_over_dx", "threads", "seconds"}
@@ -165,9 +166,28 @@ def test_quick_bench_writes_the_cases(tmp_path, capsys):
         assert r["c_ref_list_entries"] == r["list_entries"]
         assert math.isclose(r["ratio_to_c"], r["c_ref_seconds"] / r["seconds"])
         assert math.isclose(r["c_density_passes"] * r["ratio_to_c"], r["c_ref_density_passes"])
-    table = capsys.readouterr().out
+    captured = capsys.readouterr()
+    table = captured.out
     assert "| neighbour search + density | 10000 |" in table
     assert ("wcsph step >= 0.5 x the C step at N=99856, h/dx=1.0" in table) == bool(whole)
+    # the loops vectorise where they can: 0 packed instructions in a pair loop on an AVX2
+    # machine is how the loops ran up to 0.8.0 (a run-time flag in the inner loop)
+    packed = re.search(r"sphlab's density loop: (\d+) packed AVX instructions", captured.err)
+    assert bool(packed) == vector_check.wide_vectors(), captured.err
+    if packed:
+        assert int(packed.group(1)) > 0
+
+
+def test_the_packed_instruction_count_reads_only_wide_double_registers():
+    asm = """
+        vmulpd  %ymm1, %ymm2, %ymm3
+        vfmadd231pd (%rax), %zmm0, %zmm1
+        vmulsd  %xmm1, %xmm2, %xmm3
+        vaddpd  %xmm1, %xmm2, %xmm3
+        vaddps  %ymm1, %ymm2, %ymm3
+    """
+    assert vector_check.packed_count(asm) == 2
+    assert vector_check.packed_count("") == 0
 
 
 def test_unwritable_json_path_is_a_user_error_before_measuring(tmp_path, capsys):
