@@ -15,6 +15,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import warnings
 
 # v<op>pd on a ymm (AVX2) or zmm (AVX-512) register: four or eight doubles at once
 PACKED = re.compile(r"\bv\w+pd\s[^\n]*%[yz]mm")
@@ -27,38 +28,42 @@ def packed_count(asm: str) -> int:
 
 
 def wide_vectors() -> bool:
-    """Whether this is an x86-64 machine with AVX2 or AVX-512 (where the count means
-    something); other machines' assembly is not read here."""
+    """Whether numba compiles for an x86-64 target with AVX2 or AVX-512 here (the host's CPU, or
+    NUMBA_CPU_NAME / NUMBA_CPU_FEATURES if set): where the count means something."""
     if platform.machine().lower() not in ("x86_64", "amd64"):
         return False
-    try:
-        with open("/proc/cpuinfo") as f:
-            flags = f.read()
-    except OSError:
+    import llvmlite.binding as llvm
+    from numba.core import config
+
+    if config.CPU_NAME == "generic" and not config.CPU_FEATURES:
         return False
-    return " avx2" in flags or " avx512f" in flags
+    features = config.CPU_FEATURES or llvm.get_host_cpu_features().flatten()
+    return "+avx2" in features or "+avx512f" in features
 
 
-def density_loop_packed(timeout: float = 600.0) -> int | None:
-    """Packed instructions in the freshly compiled density loop, or None if the child failed."""
-    with tempfile.TemporaryDirectory(prefix="sphlab-asm-") as cache:
-        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-        try:
+def density_loop_packed(timeout: float = 600.0) -> tuple[int | None, str]:
+    """(packed instructions in the freshly compiled density loop, '') or (None, why not)."""
+    try:
+        with tempfile.TemporaryDirectory(prefix="sphlab-asm-") as cache:
+            env = {**os.environ, "NUMBA_CACHE_DIR": cache}
             done = subprocess.run([sys.executable, "-c", CHILD], capture_output=True, text=True,
                                   env=env, timeout=timeout, cwd=cache)
-        except (OSError, subprocess.TimeoutExpired):
-            return None
-    lines = done.stdout.split()
-    return int(lines[-1]) if done.returncode == 0 and lines and lines[-1].isdigit() else None
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return None, f"{type(exc).__name__}: {exc}"
+    words = done.stdout.split()
+    if done.returncode == 0 and words and words[-1].isdigit():
+        return int(words[-1]), ""
+    last = (done.stderr.strip().splitlines() or ["no output"])[-1]
+    return None, f"exit {done.returncode}: {last}"
 
 
 def check() -> tuple[int | None, str]:
-    """(the count, '' or a note for the bench's output)."""
+    """(the count, '') on an AVX2 / AVX-512 target, else (None, '' or a note for the bench)."""
     if not wide_vectors():
         return None, ""
-    n = density_loop_packed()
+    n, why = density_loop_packed()
     if n is None:
-        return None, "whether sphlab's pair loops are vectorised is unchecked (the child failed)"
+        return None, f"whether sphlab's pair loops are vectorised is unchecked ({why})"
     if n == 0:
         return 0, ("sphlab's density loop holds no packed arithmetic on this machine: its pair "
                    "loops run scalar (a run-time branch in an inner loop is the usual cause)")
@@ -84,5 +89,9 @@ def _child() -> None:
     kern = Kern.of(True, np.full(n, kernel.sigma), np.ones(n), np.zeros(n), np.zeros(n),
                    np.ones(n))
     passes.density_pass(kernel.shape(0.0), kern, nl.rows, x, y, zero, np.ones(n), n, np.empty(n))
-    asm = "".join(passes.density_range.inspect_asm().values())
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numba warns, and shows nothing, for cached code
+        asm = "".join(passes.density_range.inspect_asm().values())
+    if "parfor_gufunc" not in asm:
+        sys.exit("no parallel loop body in the density loop's assembly")
     print(packed_count(asm))

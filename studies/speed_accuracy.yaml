@@ -5,7 +5,7 @@
 #
 # 34 runs: the circular kernel, the elliptic one at h = 1.3 dx, WCSPH, projection ISPH, edac
 # and tvf (dx = 0.5 has 4 times the particles and twice the steps of dx = 1): 11.1 minutes on
-# 2 cores (0.8.0, warm caches; 4.4 minutes at 0.9.0 on a faster hour); docs/speed_accuracy/
+# 2 cores (0.8.0, warm caches; 4.4 minutes at 0.9.0, on a 1.7-2x faster host); docs/speed_accuracy/
 # Resolution: the particle spacing dx, with the smoothing length h = dx (the paper's h / dx = 1)
 # and the time step in proportion (dt = 0.25 dx: the same CFL number U dt / dx); lengths stay in
 # units of the paper's h, so the physical problem (channel height, nu) does not change.

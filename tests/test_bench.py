@@ -173,7 +173,7 @@ def test_quick_bench_writes_the_cases(tmp_path, capsys):
     # the loops vectorise where they can: 0 packed instructions in a pair loop on an AVX2
     # machine is how the loops ran up to 0.8.0 (a run-time flag in the inner loop)
     packed = re.search(r"sphlab's density loop: (\d+) packed AVX instructions", captured.err)
-    assert bool(packed) == vector_check.wide_vectors(), captured.err
+    assert bool(packed) == vector_check.wide_vectors(), captured.err + captured.out
     if packed:
         assert int(packed.group(1)) > 0
 
