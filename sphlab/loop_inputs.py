@@ -1,8 +1,9 @@
 """The read-only inputs of the compiled loops, as named tuples: a loop reads ``props.m`` and
 ``rows.counts``, not ``props[0]`` and ``rows[1]``. numba types a named tuple by its class and
 its fields' types, so a loop compiled for these serves every run (a OneKern and a Kern each have
-their own copy), and one built by hand (a test, a benchmark) must use them too. Outputs are never fields: numba may lose writes through arrays unpacked from a tuple
-in a ``parallel=True`` loop (numba issue 5872).
+their own copy), and one built by hand (a test, a benchmark) must use them too. Outputs are
+never fields: numba may lose writes through arrays unpacked from a tuple in a ``parallel=True``
+loop (numba issue 5872).
 """
 
 from __future__ import annotations

@@ -9,7 +9,8 @@ the bias on the particles the run actually has, at every sample:
 
 with s the flow's shear direction and e its flow direction (``Scene.shear_axes``), the same
 pairs, densities and wall partners as the operator's pass (``moment_pass`` in
-sphlab/schemes/viscous_passes.py), averaged over the fluid clear of slip walls (``clear_of_slip_walls``).
+sphlab/schemes/viscous_passes.py), averaged over the fluid clear of slip walls
+(``clear_of_slip_walls``).
 A periodic box has no quadratic; there the operator is applied to the scene's own mode
 (``Scene.viscous_mode``: a field u with exact Laplacian lap u) and
 

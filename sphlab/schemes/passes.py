@@ -322,8 +322,8 @@ def corrector_iterations(w0, kern, rows, ref, x, y, period, props, ctl, wprm, vx
     are summed for the walls too when their own density enters the wall terms (``wall_own``);
     with the mirror they would never be read.
 
-    With two kernels a pair (``kern`` a Kern, not a OneKern: orientations differ) the density pass
-    stores each pair's gradient in ``pg`` = (pgx, pgy), arrays of at least the rows' longest
+    With two kernels a pair (``kern`` a Kern, not a OneKern: orientations differ) the density
+    pass stores each pair's gradient in ``pg`` = (pgx, pgy), arrays of at least the rows' longest
     count as columns, and the correction reads them; else ``pg`` is not touched. With
     ``torque`` (a torque-free corrector) the gradients are always stored, and each
     correction's torque shares are added to ``tau`` (:func:`corrector_torque`).
