@@ -8,7 +8,7 @@
 #
 #   sphlab study studies/orientation_frames.yaml --out results/orientation_frames
 #
-# 18 runs, seed 0, density homogenisation at its shipped settings. A boost of 1e-6 U changes
+# 34 runs (seed 0; seeds 1 and 2 in taylor_green_f04_seeds), density homogenisation at its shipped settings. A boost of 1e-6 U changes
 # nothing but the round-off: where it moves a result as much as U does, that is the chaos of
 # the run amplifying round-off, not a dependence on the frame.
 name: orientation_frames
@@ -36,6 +36,19 @@ cases:
       scene.frame_velocity: [0.0, 1.0e-6, 1.0]   # 1e-6: the round-off a boost brings, no boost
       orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},
                     {name: shear}]
+  # the same on two more seeds of the glass start, at rest and at U: how far apart two starts
+  # read, against how far a boost moves one (the frame dependence is what exceeds the spread)
+  - name: taylor_green_f04_seeds
+    base: configs/taylor_green.yaml
+    seeds: [1, 2]
+    set:
+      kernel: {name: elliptic, f: 0.4}
+      viscosity: {name: transformed, nu: 0.5}
+      run.t_end: 150
+    grid:
+      scene.frame_velocity: [0.0, 1.0]
+      orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},
+                    {name: shear}]
   # the stopped plate of examples/sphlab-plate/studies/stopped_plate.yaml, with the elliptic
   # kernel at the Rayleigh flow's best setting (f = 0.6, h = 1.3; length 10: the 8 of that
   # study is under the periodic length the elliptic support needs)
@@ -61,4 +74,4 @@ metrics: [nu_eff_ratio, operator_moment, nu_scheme_excess, nu_flux_ratio, nu_del
           amplitude_intercept, fit_rms, noise_final, loop_time_s]
 # nu_eff / nu against the boost per strategy (0 and 1e-6 U sit together: the boost's round-off)
 figures:
-  nu_eff_vs_f: {x: scene.frame_velocity, cases: [taylor_green_f04]}
+  nu_eff_vs_f: {x: scene.frame_velocity, cases: [taylor_green_f04, taylor_green_f04_seeds]}
