@@ -57,7 +57,8 @@ def _texts(fig):
             continue
         if t.axes is not None and not t.axes.get_visible():
             continue
-        out.append((t, t.get_window_extent(r)))
+        # a text's own box (an annotation's extent would include its leader line)
+        out.append((t, Text.get_window_extent(t, r)))
     return out, r
 
 
@@ -90,6 +91,7 @@ def layout_problems(fig) -> list[str]:
     legends = [ax.get_legend() for ax in fig.axes if ax.get_legend()] + list(fig.legends)
     pts = _points(fig)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
+    problems += _annotation_problems(fig, r) + _tickless_panels(fig)
     for leg in legends:
         bb = leg.get_window_extent(r)
         inside = (pts[:, 0] > bb.x0) & (pts[:, 0] < bb.x1) & (pts[:, 1] > bb.y0) & (pts[:, 1] < bb.y1)
@@ -100,6 +102,59 @@ def layout_problems(fig) -> list[str]:
         if dup:
             problems.append(f"legend labels twice: {dup}")
     return problems
+
+
+def _annotation_problems(fig, r) -> list[str]:
+    """A text placed in the data (a front's number, a note) stays inside its axes and covers
+    none of that axes' points."""
+    out = []
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        frame = ax.get_window_extent(r)
+        one = _points_of(ax)
+        for t in ax.texts:
+            if not t.get_visible() or not t.get_text().strip():
+                continue
+            bb = Text.get_window_extent(t, r)
+            if bb.x0 < frame.x0 - 0.5 or bb.x1 > frame.x1 + 0.5 or bb.y0 < frame.y0 - 0.5 \
+                    or bb.y1 > frame.y1 + 0.5:
+                out.append(f"a text in the data leaves its axes: {t.get_text()!r}")
+            s = bb.shrunk(0.9, 0.8)
+            inside = (one[:, 0] > s.x0) & (one[:, 0] < s.x1) & (one[:, 1] > s.y0) & \
+                (one[:, 1] < s.y1)
+            if inside.any():
+                out.append(f"a text in the data covers a point: {t.get_text()!r}")
+    return out
+
+
+def _points_of(ax) -> np.ndarray:
+    fig = ax.figure
+    keep = [a for a in fig.axes if a is not ax]
+    vis = [a.get_visible() for a in keep]
+    for a in keep:
+        a.set_visible(False)
+    try:
+        pts = _points(fig)
+    finally:
+        for a, v in zip(keep, vis):
+            a.set_visible(v)
+    return pts[np.all(np.isfinite(pts), axis=1)]
+
+
+def _tickless_panels(fig) -> list[str]:
+    """A panel without x tick labels must have a panel below it in its column that has them."""
+    out = []
+    panels = [a for a in fig.axes if a.get_visible() and a.get_subplotspec() is not None]
+    for ax in panels:
+        if any(t.get_visible() and t.get_text() for t in ax.get_xticklabels()):
+            continue
+        spec = ax.get_subplotspec()
+        below = [a for a in panels if a.get_subplotspec().colspan == spec.colspan
+                 and a.get_subplotspec().rowspan.start > spec.rowspan.start]
+        if not below:
+            out.append(f"a panel without x tick labels and none below it: {ax.get_title()!r}")
+    return out
 
 
 @pytest.fixture
@@ -169,9 +224,19 @@ def test_the_checker_finds_what_it_looks_for():
     ax.text(0.1, 0.1, "overlapping text")
     ax.text(0.12, 0.1, "overlapping text")
     fig.text(0.9, 0.5, "off the edge of the figure")
+    ax.annotate("9", (1, 1), xytext=(30, 0), textcoords="offset points")  # past the frame
+    ax.annotate("8", (0, 0), ha="center", va="center")  # on its point
     found = "\n".join(layout_problems(fig))
-    for what in ("clipped", "texts overlap", "legend covers", "legend labels twice"):
+    for what in ("clipped", "texts overlap", "legend covers", "legend labels twice",
+                 "leaves its axes", "covers a point"):
         assert what in found, (what, found)
+    matplotlib.pyplot.close(fig)
+    # an upper panel over an empty slot, with the shared x's labels hidden as by default
+    fig, axes = matplotlib.pyplot.subplots(2, 2, sharex=True)
+    axes[1, 1].set_visible(False)
+    for a in axes.ravel():
+        a.plot([0, 1], [0, 1])
+    assert any("none below it" in p for p in layout_problems(fig))
     matplotlib.pyplot.close(fig)
 
 

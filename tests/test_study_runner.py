@@ -290,6 +290,33 @@ def test_stability_map_ticks_a_numeric_grid_at_its_own_values(tmp_path, monkeypa
     assert seen["x"] == ["0.5", "0.75", "1"] and seen["y"] == ["1", "2", "4", "8"]
 
 
+def test_stability_map_ticks_an_absent_key_none_not_zero(tmp_path, monkeypatch):
+    """WCSPH has no corrector iterations: on an N axis its runs sit at the 'missing' place,
+    ticked "none" (it read "0", an N no run had); where a run has that value (a kernel.f of
+    0, or N = 0 itself), the tick keeps the number."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from sphlab.study import figures
+
+    def ticks(df):
+        seen = {}
+
+        def keep(fig, path):
+            seen["y"] = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+            plt.close(fig)
+
+        monkeypatch.setattr(figures, "_save", keep)
+        opts = type("Opts", (), {"x": "scene.dx", "y": "scheme.iterations", "missing": 0.0})()
+        assert figures.stability_map(df, ["scene.dx", "scheme.iterations"], opts, tmp_path)
+        return seen["y"]
+
+    df = pd.DataFrame({"case": "c", "scene.dx": [0.5, 1.0, 0.5, 1.0, 0.5, 1.0],
+                       "scheme.iterations": [1, 1, 4, 4, None, None], "status": "ok"})
+    assert ticks(df) == ["none", "1", "4"]
+    assert ticks(df.fillna(0)) == ["0", "1", "4"]
+
+
 def test_chart_cases_option_draws_only_those_cases(tmp_path, monkeypatch):
     """figures.nu_eff_vs_f.cases: the chart's series come from the named cases only (a stability
     study's dt and N sweeps would otherwise add one legend entry per combination)."""

@@ -364,16 +364,89 @@ def _front_panel(ax, sub: pd.DataFrame, series, groups, numeric_axes) -> list[st
     front = pareto_front(sub["_cost"].to_numpy(), sub["_err"].to_numpy())
     fc, fe = sub["_cost"].to_numpy()[front], sub["_err"].clip(lower=1e-6).to_numpy()[front]
     ax.step(fc, fe, where="post", color="k", lw=1)
-    ax.scatter(fc, fe, s=130, facecolors="none", edgecolors="k", label="Pareto front (numbered)")
-    for k, (c, e) in enumerate(zip(fc, fe), 1):  # numbers, named in the caption
-        # alternately above-right and below-left: neighbours on a steep front do not overlap
-        ax.annotate(str(k), (c, e), xytext=(7, 5) if k % 2 else (-12, -14),
-                    textcoords="offset points", fontsize=7)
+    ax.scatter(fc, fe, s=FRONT_S, facecolors="none", edgecolors="k",
+               label="Pareto front (numbered)")
     ax.set_xscale("log")
     ax.set_yscale("log")
     for axis in (ax.xaxis, ax.yaxis):
         _plain_log_ticks(axis)
+    ax._front = (fc, fe, sub["_cost"].to_numpy(), sub["_err"].clip(lower=1e-6).to_numpy())
     return _front_names(sub.iloc[front], groups, numeric_axes)
+
+
+FRONT_S = 130  # the front's circles, points^2
+# Where a front number may go, as (dx, dy) directions in points: below and left of a front point
+# nothing is cheaper and better (else it would be on the front), so that side is always empty.
+NUMBER_SIDES = [(-0.71, -0.71), (0.0, -1.0), (-1.0, 0.0), (0.45, -0.89), (-0.89, 0.45)]
+
+
+def _number_front(ax) -> None:
+    """Number the front's points (named in the caption) where a number covers no point, no
+    other number and stays inside the axes, led back to its point by a line when it had to go
+    further out. Called after a draw, when the layout has fixed the axes on the canvas."""
+    fc, fe, cost, err = ax._front
+    scale = ax.figure.dpi / 72.0  # pixels per point
+    to_px = ax.transData.transform
+    front_px, all_px = to_px(np.column_stack([fc, fe])), to_px(np.column_stack([cost, err]))
+    box = ax.get_window_extent()
+    r_front, r_point = 0.5 * np.sqrt(FRONT_S) * scale, 0.5 * np.sqrt(30) * scale
+    # the step line, as points a pixel apart, which a number must not sit on either
+    corners = np.repeat(front_px, 2, axis=0)[1:]
+    corners[1::2, 1] = corners[:-1:2, 1]  # (c_k, e_k) -> (c_k+1, e_k) -> (c_k+1, e_k+1)
+    line = [np.linspace(a, b, max(int(np.hypot(*(b - a))), 2)) for a, b in
+            zip(corners[:-1], corners[1:])]
+    all_px = np.concatenate([all_px] + line) if line else all_px
+    placed = []
+    for text, k in _front_groups(front_px, r_front):
+        p, xy = front_px[k], (fc[k], fe[k])
+        w, h = (4.0 * len(text) + 2) * scale / 2, 8.0 * scale / 2  # half sizes, fontsize 7
+        best = None
+        for d in (11, 15, 20, 26, 34, 44):
+            for ux, uy in NUMBER_SIDES:
+                c = p + d * scale * np.array([ux, uy])
+                if _number_fits(c, w, h, box, placed, front_px, all_px, r_front, r_point):
+                    best = (d, c)
+                    break
+            if best:
+                break
+        d, c = best or (11, p + 11 * scale * np.array(NUMBER_SIDES[0]))
+        placed.append((c, w, h))
+        off = (c - p) / scale
+        ax.annotate(text, xy, xytext=tuple(off),
+                    textcoords="offset points", fontsize=7, ha="center", va="center",
+                    arrowprops=dict(arrowstyle="-", lw=0.5, color="0.4", shrinkA=1,
+                                    shrinkB=0.5 * np.sqrt(FRONT_S)) if d > 15 else None)
+
+
+def _front_groups(front_px: np.ndarray, radius: float) -> list[tuple[str, int]]:
+    """(number text, index of the point it sits by) for the front's points in order, runs of
+    neighbours closer than a circle's radius sharing one text ("1, 2"; "3-5")."""
+    runs = [[0]] if len(front_px) else []
+    for k in range(1, len(front_px)):
+        if np.hypot(*(front_px[k] - front_px[runs[-1][-1]])) < radius:
+            runs[-1].append(k)
+        else:
+            runs.append([k])
+    def text(run):
+        a, b = run[0] + 1, run[-1] + 1
+        return str(a) if a == b else f"{a}, {b}" if b == a + 1 else f"{a}-{b}"
+    return [(text(run), run[-1]) for run in runs]
+
+
+def _number_fits(c, w, h, box, placed, front_px, all_px, r_front, r_point) -> bool:
+    """A number's box (centre c, half sizes w, h) inside the axes, clear of the points (their
+    markers' radii) and of the numbers placed so far."""
+    if c[0] - w < box.x0 + 2 or c[0] + w > box.x1 - 2 or c[1] - h < box.y0 + 2 \
+            or c[1] + h > box.y1 - 2:
+        return False
+    for pts, r in ((front_px, r_front), (all_px, r_point)):
+        # the distance from each point to the box, against the marker's radius
+        gap = np.hypot(np.maximum(np.abs(pts[:, 0] - c[0]) - w, 0.0),
+                       np.maximum(np.abs(pts[:, 1] - c[1]) - h, 0.0))
+        if (gap < r + 1).any():
+            return False
+    return all(abs(c[0] - q[0]) > w + qw + 1 or abs(c[1] - q[1]) > h + qh + 1
+               for q, qw, qh in placed)
 
 
 def cost_and_error(df: pd.DataFrame, opts) -> pd.DataFrame:
@@ -435,6 +508,9 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path,
         ax.set_ylabel(f"error |{sub['_metric'].iloc[0]} - {opts.target_name()}|", fontsize=8)
         panels.append((ax, series))
     _key_legend(fig, panels, enc)
+    fig.canvas.draw()  # the layout places the axes; the numbers are placed on it
+    for ax, _ in panels:
+        _number_front(ax)
     _save(fig, out / name)
     metric = " or ".join(opts.metrics())
     return [(name, f"{readable(opts.cost)} against |{metric} - "
@@ -476,6 +552,14 @@ def _axis(df: pd.DataFrame, col: str, missing: float) -> tuple[pd.Series, list |
     return values.fillna(missing), None
 
 
+def _missing_at(raw: pd.Series, key: str, missing: float) -> float | None:
+    """Where a map draws the runs without ``key``, when that place is no value of theirs: a
+    circular kernel's f is 0 (the kernel.f axis says so), a scheme's absent N is not."""
+    if key == "kernel.f" or not raw.isna().any() or (numeric(raw.to_frame(), key) == missing).any():
+        return None
+    return missing
+
+
 def _map_cases(d: pd.DataFrame, x: str, y: str) -> pd.DataFrame:
     """The cases that sweep both map axes, or else those that sweep one."""
     n = d.groupby("case")[[x, y]].transform(lambda v: v.nunique(dropna=False))
@@ -498,14 +582,15 @@ def _panel_title(sub: pd.DataFrame, cols: list[str]) -> str:
 MAP_VALUE_TICKS = 12
 
 
-def _grid_ticks(axis, values: pd.Series) -> None:
+def _grid_ticks(axis, values: pd.Series, missing_at: float | None = None) -> None:
     """A numeric map axis ticked at the grid's own values (N = 1, 2, 4, 8; dx = 0.5, 0.75, 1),
     or, where they would crowd, at round numbers, integers only for an integer column (never
-    1.5 iterations)."""
+    1.5 iterations). ``missing_at``: where the runs without the key sit, ticked "none" (a
+    scheme without iterations has no N, not N = 0) unless a run has that value itself."""
     v = np.unique(values.dropna().to_numpy(float))
     span = v[-1] - v[0] if v.size else 0.0
     if 0 < v.size <= MAP_VALUE_TICKS and (v.size < 2 or np.diff(v).min() >= span / MAP_VALUE_TICKS):
-        axis.set_ticks(v, [f"{t:g}" for t in v], fontsize=7)
+        axis.set_ticks(v, ["none" if t == missing_at else f"{t:g}" for t in v], fontsize=7)
     elif v.size and np.all(v == np.round(v)):
         axis.set_major_locator(mticker.MaxNLocator(integer=True))
 
@@ -538,11 +623,12 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
             marker, color = STATUS_STYLE[names[int(rank)]]
             ax.scatter(cell["_x"], cell["_y"], marker=marker, color=color, s=60,
                        label=names[int(rank)])
-        for cats, col, axis in ((xcats, "_x", ax.xaxis), (ycats, "_y", ax.yaxis)):
+        for cats, col, key, axis in ((xcats, "_x", opts.x, ax.xaxis),
+                                     (ycats, "_y", opts.y, ax.yaxis)):
             if cats:
                 axis.set_ticks(range(len(cats)), cats, fontsize=7)
             else:
-                _grid_ticks(axis, sub[col])
+                _grid_ticks(axis, sub[col], _missing_at(sub[key], key, opts.missing))
         ax.set_xlabel(readable(opts.x), fontsize=8)
         ax.set_ylabel(readable(opts.y), fontsize=8)
         ax.set_title(_panel_title(sub, cols if groups else []), fontsize=8)
@@ -801,6 +887,8 @@ def _evolution_panels(store, rows, cols, coord, opts, out, name, caption, solid_
                         sharey=True)
     for ax in axes.ravel()[len(rows):]:
         ax.set_visible(False)
+    for ax in axes.ravel()[:len(rows)]:  # a panel above an empty slot keeps its x ticks
+        ax.xaxis.set_tick_params(labelbottom=True)
     drawn = 0
     for ax, row in zip(axes.ravel(), rows):
         prof = _profiles(store, row["run_id"])
