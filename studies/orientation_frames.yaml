@@ -8,9 +8,9 @@
 #
 #   sphlab study studies/orientation_frames.yaml --out results/orientation_frames
 #
-# 34 runs (seed 0; seeds 1 and 2 in taylor_green_f04_seeds), density homogenisation at its shipped settings. A boost of 1e-6 U changes
-# nothing but the round-off: where it moves a result as much as U does, that is the chaos of
-# the run amplifying round-off, not a dependence on the frame.
+# 34 runs (Taylor-Green on seeds 0-2), density homogenisation at its shipped settings. A boost
+# of 1e-6 U changes nothing but the round-off: where it moves a result as much as U does,
+# that is the chaos of the run amplifying round-off, not a dependence on the frame.
 name: orientation_frames
 description: >
   Elliptic-kernel orientation strategies on the Taylor-Green vortex in a frame at rest and in
@@ -25,28 +25,29 @@ cases:
   # configs/taylor_green.yaml (L = 50, nu = 0.5, Re 100, dt = 0.1) with flow_agnostic's
   # elliptic kernel f = 0.4 at h = dx, to t = 150 (three turnovers; the decay fit from L/U on),
   # and the transformed viscosity: Morris's operator with an elliptic kernel is anisotropic,
-  # its zero (operator_moment) then depends on the axes, and a comparison of axes would read it
+  # its zero (operator_moment) then depends on the axes, and a comparison of axes would read it.
+  # Three seeds of the glass start, at rest and at U: a frame dependence is what a boost moves
+  # beyond the spread of the seeds
   - name: taylor_green_f04
     base: configs/taylor_green.yaml
-    set:
-      kernel: {name: elliptic, f: 0.4}
-      viscosity: {name: transformed, nu: 0.5}
-      run.t_end: 150
-    grid:
-      scene.frame_velocity: [0.0, 1.0e-6, 1.0]   # 1e-6: the round-off a boost brings, no boost
-      orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},
-                    {name: shear}]
-  # the same on two more seeds of the glass start, at rest and at U: how far apart two starts
-  # read, against how far a boost moves one (the frame dependence is what exceeds the spread)
-  - name: taylor_green_f04_seeds
-    base: configs/taylor_green.yaml
-    seeds: [1, 2]
+    seeds: [0, 1, 2]
     set:
       kernel: {name: elliptic, f: 0.4}
       viscosity: {name: transformed, nu: 0.5}
       run.t_end: 150
     grid:
       scene.frame_velocity: [0.0, 1.0]
+      orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},
+                    {name: shear}]
+  # a boost of 1e-6 U on seed 0: the round-off a boost brings and nothing else
+  - name: taylor_green_f04_roundoff
+    base: configs/taylor_green.yaml
+    set:
+      kernel: {name: elliptic, f: 0.4}
+      viscosity: {name: transformed, nu: 0.5}
+      run.t_end: 150
+      scene.frame_velocity: 1.0e-6
+    grid:
       orientation: [{name: fixed}, {name: adaptive}, {name: adaptive, follow: gradient},
                     {name: shear}]
   # the stopped plate of examples/sphlab-plate/studies/stopped_plate.yaml, with the elliptic
@@ -72,6 +73,6 @@ cases:
 
 metrics: [nu_eff_ratio, operator_moment, nu_scheme_excess, nu_flux_ratio, nu_delta_ratio,
           amplitude_intercept, fit_rms, noise_final, loop_time_s]
-# nu_eff / nu against the boost per strategy (0 and 1e-6 U sit together: the boost's round-off)
+# nu_eff / nu against the boost per strategy, mean and spread over the three seeds
 figures:
-  nu_eff_vs_f: {x: scene.frame_velocity, cases: [taylor_green_f04, taylor_green_f04_seeds]}
+  nu_eff_vs_f: {x: scene.frame_velocity, cases: [taylor_green_f04]}
