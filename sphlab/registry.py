@@ -42,6 +42,30 @@ def compiled_floats(values: tuple) -> tuple:
     return type(values)(*floats) if hasattr(values, "_fields") else tuple(floats)
 
 
+def numbers_mismatch(plugin, plugins: dict) -> str | None:
+    """Why ``plugin``'s compiled numbers cannot serve the compiled functions it inherits: a
+    subclass whose :meth:`Plugin.compiled_params` returns a plain tuple, or a named tuple
+    without some fields, where its base's named tuple is what those functions read by name
+    (``super().compiled_params(plugins) + (x,)`` is a plain tuple). None when they can; numba
+    would otherwise stop at the first call with a TypingError deep in a loop."""
+    base = next((b for b in type(plugin).__mro__[1:]
+                 if "compiled_params" in vars(b) and b is not Plugin), None)
+    if base is None or vars(base)["compiled_params"] is type(plugin).compiled_params:
+        return None
+    theirs, mine = base.compiled_params(plugin, plugins), plugin.compiled_params(plugins)
+    if not hasattr(theirs, "_fields"):
+        return None
+    missing = [f for f in theirs._fields if f not in getattr(mine, "_fields", ())]
+    if not missing:
+        return None
+    got = f"{type(mine).__name__}{getattr(mine, '_fields', '')}" if hasattr(mine, "_fields") \
+        else f"a plain tuple of {len(mine)}"
+    return (f"{plugin.family} {plugin.name!r} ({type(plugin).__qualname__}): compiled_params "
+            f"returns {got}, but the compiled functions it inherits from {base.__qualname__} "
+            f"read {type(theirs).__name__}'s fields {', '.join(missing)} by name; return a "
+            f"NamedTuple with those fields and yours (docs/plugins.md)")
+
+
 class Plugin:
     """Base of all plugins. Subclasses set ``name``, ``description`` and ``Params``, and may
     declare ``plugin_api``, the contract version they were written for (default: this one)."""

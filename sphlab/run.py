@@ -20,7 +20,7 @@ from .config import to_dict
 from .diagnostics.sampled import diagnostics
 from .errors import PluginError, Unstable, UserError
 from .monitor import StabilityMonitor, monitor_params, profile_noise
-from .registry import registries
+from .registry import numbers_mismatch, registries
 from .scenes.base import RunRecord
 from .state import State
 
@@ -85,6 +85,9 @@ def assemble(cfg, sizes: bool = True):
         except Exception as exc:  # a bug in the plugin, not the user's mistake
             raise PluginError(f"{family} {plugin.name!r}: check() raised "
                               f"{type(exc).__name__}: {exc}") from exc
+        mismatch = numbers_mismatch(plugin, plugins)
+        if mismatch:  # the plugin author's to fix, so not among the user's problems
+            raise PluginError(mismatch)
     if sound:
         duration, size = _limits(cfg, plugins, sizes, others=bool(problems))
         # a run too big to allocate is the first thing to fix, and said alone: the other

@@ -112,3 +112,43 @@ def test_the_command_refuses_a_stale_distribution_in_one_line(tmp_path):
     assert proc.returncode == 3, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "oldscene 0.2.0" in lines[0] and "set_walls" in lines[0], lines
+
+
+def test_a_subclass_that_drops_its_bases_named_numbers_is_refused_in_one_line(monkeypatch):
+    """A morris subclass adding a number by tuple concatenation hands its inherited compiled
+    pair a plain tuple, which reads prm.nu: refused when the run is assembled, in one line
+    naming the fields (a TypingError from deep in a loop, before); the same number added in
+    a NamedTuple with the base's fields passes, and so does every shipped plugin."""
+    from typing import NamedTuple
+
+    from sphlab.config import load_config
+    from sphlab.kernels.m4 import M4Kernel
+    from sphlab.registry import numbers_mismatch, registries
+    from sphlab.run import assemble
+    from sphlab.viscosity.morris import MorrisViscosity
+
+    class Concatenated(MorrisViscosity):
+        def compiled_params(self, plugins):
+            return super().compiled_params(plugins) + (0.5,)
+
+    class Numbers(NamedTuple):
+        nu: float
+        eta2: float
+        h2: float
+        c: float
+
+    class Extended(MorrisViscosity):
+        def compiled_params(self, plugins):
+            return Numbers(*super().compiled_params(plugins), 0.5)
+
+    plugins = {"kernel": M4Kernel()}
+    why = numbers_mismatch(Concatenated(), plugins)
+    assert why and "\n" not in why and "a plain tuple of 4" in why
+    assert "ViscousNumbers's fields nu, eta2, h2" in why
+    assert numbers_mismatch(Extended(), plugins) is None
+    assert numbers_mismatch(MorrisViscosity(), plugins) is None
+
+    cfg = load_config(Path(__file__).resolve().parents[1] / "configs" / "rayleigh.yaml")
+    monkeypatch.setattr(registries()["viscosity"], "create", lambda section: Concatenated())
+    with pytest.raises(PluginError, match="compiled_params returns a plain tuple"):
+        assemble(cfg)
