@@ -23,8 +23,13 @@ from sphlab.walls.surface import wall_normal  # noqa: E402
 # disk cache, so a run's bits depended on whether the cache was warm (tests/test_determinism.py).
 FAST = {"reassoc"}
 
+# Not inlined by numba (its inline="always" retypes a function at every call site): each loop
+# then typed the kernel's whole chain again, which made compiling cost most of a cold start.
+# Compiled once here with the loops' own flags, they are inlined by LLVM instead, and the loops
+# still vectorise (the bench's guard counts it; docs/decisions.md has what it changed).
 
-@nb.njit(cache=True, inline="always", fastmath=FAST)
+
+@nb.njit(cache=True, fastmath=FAST)
 def pair_w(kern, a, b, rx, ry):
     """W_ab, symmetrised as the kernel's ``pair`` parameter says (``sym_w``)."""
     one, sdet = single_kernel(kern), kern.sdet
@@ -33,7 +38,7 @@ def pair_w(kern, a, b, rx, ry):
                  g00[b], g01[b], g10[b], g11[b])
 
 
-@nb.njit(cache=True, inline="always", fastmath=FAST)
+@nb.njit(cache=True, fastmath=FAST)
 def pair_geometry(kern, a, b, x, y, period):
     """r_ab = r_a - r_b under the minimum image, and grad_a W_ab (antisymmetric in a, b for
     either symmetrisation, ``sym_grad``): (rx, ry, gx, gy)."""
@@ -45,7 +50,7 @@ def pair_geometry(kern, a, b, x, y, period):
     return rx, ry, gx, gy
 
 
-@nb.njit(cache=True, inline="always", fastmath=FAST)
+@nb.njit(cache=True, fastmath=FAST)
 def wall_term(props, w, rx, ry, fx, fy, wprm):
     """A fluid-wall pair term (fx, fy) through the wall model's ``project``, with the normal of
     wall particle w's wall at the fluid particle, r = (rx, ry) from w
