@@ -48,11 +48,20 @@ def numbers_mismatch(plugin, plugins: dict) -> str | None:
     without some fields, where its base's named tuple is what those functions read by name
     (``super().compiled_params(plugins) + (x,)`` is a plain tuple). None when they can; numba
     would otherwise stop at the first call with a TypingError deep in a loop."""
-    base = next((b for b in type(plugin).__mro__[1:]
-                 if "compiled_params" in vars(b) and b is not Plugin), None)
-    if base is None or vars(base)["compiled_params"] is type(plugin).compiled_params:
+    cls = type(plugin)
+    # the plugin class it derives from: whose compiled functions and numbers it would inherit
+    base = next(b for b in cls.__mro__[1:] if isinstance(b, type) and issubclass(b, Plugin))
+    if base is Plugin or base.compiled_params is cls.compiled_params:
         return None
-    theirs, mine = base.compiled_params(plugin, plugins), plugin.compiled_params(plugins)
+    inherited = _compiled_functions(base)
+    if not inherited or any(fn is not inherited.get(k) for k, fn in
+                            _compiled_functions(cls).items()):
+        return None  # it brings compiled functions of its own, which read its own numbers
+    try:
+        theirs = super(cls, plugin).compiled_params(plugins)
+    except Exception:  # the base's numbers need parameters this plugin does not have
+        return None
+    mine = plugin.compiled_params(plugins)
     if not hasattr(theirs, "_fields"):
         return None
     missing = [f for f in theirs._fields if f not in getattr(mine, "_fields", ())]
@@ -64,6 +73,11 @@ def numbers_mismatch(plugin, plugins: dict) -> str | None:
             f"returns {got}, but the compiled functions it inherits from {base.__qualname__} "
             f"read {type(theirs).__name__}'s fields {', '.join(missing)} by name; return a "
             f"NamedTuple with those fields and yours (docs/plugins.md)")
+
+
+def _compiled_functions(cls) -> dict:
+    """The numba-compiled functions a plugin class carries (``pair``, ``project``, ...)."""
+    return {k: v for k in dir(cls) if getattr(v := getattr(cls, k, None), "py_func", None)}
 
 
 class Plugin:
