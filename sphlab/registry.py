@@ -43,36 +43,48 @@ def compiled_floats(values: tuple) -> tuple:
 
 
 def numbers_mismatch(plugin, plugins: dict) -> str | None:
-    """Why ``plugin``'s compiled numbers cannot serve the compiled functions it inherits: a
+    """Why ``plugin``'s compiled numbers do not fit the compiled functions it inherits: a
     subclass whose :meth:`Plugin.compiled_params` returns a plain tuple, or a named tuple
-    without some fields, where its base's named tuple is what those functions read by name
-    (``super().compiled_params(plugins) + (x,)`` is a plain tuple). None when they can; numba
-    would otherwise stop at the first call with a TypingError deep in a loop."""
+    without some fields, where the class that defines those functions returns the named tuple
+    they were written for (``super().compiled_params(plugins) + (x,)`` is a plain tuple).
+    None when they fit; numba would otherwise stop at the first call with a TypingError from
+    inside a loop."""
     cls = type(plugin)
-    # the plugin class it derives from: whose compiled functions and numbers it would inherit
-    base = next(b for b in cls.__mro__[1:] if isinstance(b, type) and issubclass(b, Plugin))
-    if base is Plugin or base.compiled_params is cls.compiled_params:
-        return None
-    inherited = _compiled_functions(base)
-    if not inherited or any(fn is not inherited.get(k) for k, fn in
-                            _compiled_functions(cls).items()):
-        return None  # it brings compiled functions of its own, which read its own numbers
-    try:
-        theirs = super(cls, plugin).compiled_params(plugins)
-    except Exception:  # the base's numbers need parameters this plugin does not have
-        return None
-    mine = plugin.compiled_params(plugins)
-    if not hasattr(theirs, "_fields"):
-        return None
-    missing = [f for f in theirs._fields if f not in getattr(mine, "_fields", ())]
-    if not missing:
-        return None
-    got = f"{type(mine).__name__}{getattr(mine, '_fields', '')}" if hasattr(mine, "_fields") \
-        else f"a plain tuple of {len(mine)}"
-    return (f"{plugin.family} {plugin.name!r} ({type(plugin).__qualname__}): compiled_params "
-            f"returns {got}, but the compiled functions it inherits from {base.__qualname__} "
-            f"read {type(theirs).__name__}'s fields {', '.join(missing)} by name; return a "
-            f"NamedTuple with those fields and yours (docs/plugins.md)")
+    for name in _compiled_functions(cls):
+        owner = next(b for b in cls.__mro__ if name in vars(b))
+        if owner is cls or not (isinstance(owner, type) and issubclass(owner, Plugin)):
+            continue  # its own function, or a mixin's: written for its own numbers
+        if owner.compiled_params is cls.compiled_params:
+            continue
+        try:
+            theirs = owner.compiled_params(plugin, plugins)
+        except Exception:  # the owner's numbers need parameters this plugin does not have
+            continue
+        if not hasattr(theirs, "_fields"):
+            continue
+        mine = plugin.compiled_params(plugins)
+        missing = [f for f in theirs._fields if f not in getattr(mine, "_fields", ())]
+        if missing:
+            got = (f"{type(mine).__name__}{tuple(mine._fields)}" if hasattr(mine, "_fields")
+                   else f"a plain tuple of {len(mine)}")
+            return (f"{plugin.family} {plugin.name!r} ({cls.__qualname__}): compiled_params "
+                    f"returns {got}, but its compiled {name!r} comes from {owner.__qualname__}, "
+                    f"written for {type(theirs).__name__}'s fields {', '.join(missing)}; return "
+                    f"a NamedTuple with those fields and yours (docs/plugins.md)")
+    return None
+
+
+def refuse_mismatched_numbers(plugins: dict) -> None:
+    """:func:`numbers_mismatch` for each of a run's plugins, as one-line PluginErrors (a
+    compiled_params that raises is one too)."""
+    for family, plugin in plugins.items():
+        try:
+            why = numbers_mismatch(plugin, plugins)
+        except Exception as exc:
+            raise PluginError(f"{family} {plugin.name!r}: compiled_params() raised "
+                              f"{type(exc).__name__}: {exc}") from exc
+        if why:
+            raise PluginError(why)
 
 
 def _compiled_functions(cls) -> dict:

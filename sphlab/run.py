@@ -20,7 +20,7 @@ from .config import to_dict
 from .diagnostics.sampled import diagnostics
 from .errors import PluginError, Unstable, UserError
 from .monitor import StabilityMonitor, monitor_params, profile_noise
-from .registry import numbers_mismatch, registries
+from .registry import refuse_mismatched_numbers, registries
 from .scenes.base import RunRecord
 from .state import State
 
@@ -85,10 +85,8 @@ def assemble(cfg, sizes: bool = True):
         except Exception as exc:  # a bug in the plugin, not the user's mistake
             raise PluginError(f"{family} {plugin.name!r}: check() raised "
                               f"{type(exc).__name__}: {exc}") from exc
-        mismatch = numbers_mismatch(plugin, plugins)
-        if mismatch:  # the plugin author's to fix, so not among the user's problems
-            raise PluginError(mismatch)
     if sound:
+        refuse_mismatched_numbers(plugins)  # the plugin author's to fix, not the user's
         duration, size = _limits(cfg, plugins, sizes, others=bool(problems))
         # a run too big to allocate is the first thing to fix, and said alone: the other
         # checks' advice (kernel.h for a tiny scene.dx, say) would make it bigger still
@@ -154,7 +152,10 @@ def simulate(cfg, progress=None, plugins: dict | None = None) -> RunResult:
     numba.set_num_threads(min(cfg.run.threads, numba.config.NUMBA_NUM_THREADS))
     # validated at the edge (sphlab run, validate, a study's validation) with the size guards;
     # here, in what may be a worker sharing its memory with other runs, without them
-    plugins = plugins if plugins is not None else assemble(cfg, sizes=False)
+    if plugins is None:
+        plugins = assemble(cfg, sizes=False)
+    else:  # sphlab.testing's instances skip assemble, not this check
+        refuse_mismatched_numbers(plugins)
     scheme, scene = plugins["scheme"], plugins["scene"]
     res = RunResult(metrics={"status": "ok", "status_reason": "", "sphlab_version": __version__},
                     probes=diagnostics())

@@ -120,9 +120,10 @@ def _annotation_problems(fig, r) -> list[str]:
             if bb.x0 < frame.x0 - 0.5 or bb.x1 > frame.x1 + 0.5 or bb.y0 < frame.y0 - 0.5 \
                     or bb.y1 > frame.y1 + 0.5:
                 out.append(f"a text in the data leaves its axes: {t.get_text()!r}")
-            s = bb.shrunk(0.9, 0.8)
-            inside = (one[:, 0] > s.x0) & (one[:, 0] < s.x1) & (one[:, 1] > s.y0) & \
-                (one[:, 1] < s.y1)
+            # the box shrunk about its centre: a point at its very edge does not count
+            cx, cy, hw, hh = (bb.x0 + bb.x1) / 2, (bb.y0 + bb.y1) / 2, 0.45 * bb.width, \
+                0.4 * bb.height
+            inside = (abs(one[:, 0] - cx) < hw) & (abs(one[:, 1] - cy) < hh)
             if inside.any():
                 out.append(f"a text in the data covers a point: {t.get_text()!r}")
     return out

@@ -117,8 +117,9 @@ def test_the_command_refuses_a_stale_distribution_in_one_line(tmp_path):
 def test_a_subclass_that_drops_its_bases_named_numbers_is_refused_in_one_line(monkeypatch):
     """A morris subclass adding a number by tuple concatenation hands its inherited compiled
     pair a plain tuple, which reads prm.nu: refused when the run is assembled, in one line
-    naming the fields (a TypingError from deep in a loop, before); the same number added in
-    a NamedTuple with the base's fields passes, and so does every shipped plugin."""
+    naming the fields (a TypingError from deep in a loop, before), also when the
+    concatenation sits in a parent class or a mixin; the same number added in a NamedTuple
+    with the base's fields passes, and so does every installed plugin."""
     from typing import NamedTuple
 
     from sphlab.config import load_config
@@ -131,6 +132,16 @@ def test_a_subclass_that_drops_its_bases_named_numbers_is_refused_in_one_line(mo
         def compiled_params(self, plugins):
             return super().compiled_params(plugins) + (0.5,)
 
+    class Grandchild(Concatenated):
+        pass
+
+    class ConcatMixin:
+        def compiled_params(self, plugins):
+            return tuple(super().compiled_params(plugins)) + (0.5,)
+
+    class Mixed(ConcatMixin, MorrisViscosity):
+        pass
+
     class Numbers(NamedTuple):
         nu: float
         eta2: float
@@ -142,13 +153,23 @@ def test_a_subclass_that_drops_its_bases_named_numbers_is_refused_in_one_line(mo
             return Numbers(*super().compiled_params(plugins), 0.5)
 
     plugins = {"kernel": M4Kernel()}
-    why = numbers_mismatch(Concatenated(), plugins)
-    assert why and "\n" not in why and "a plain tuple of 4" in why
-    assert "ViscousNumbers's fields nu, eta2, h2" in why
+    for cls in (Concatenated, Grandchild, Mixed):
+        why = numbers_mismatch(cls(), plugins)
+        assert why and "\n" not in why and "a plain tuple of 4" in why, (cls, why)
+        assert "'pair' comes from MorrisViscosity" in why
+        assert "ViscousNumbers's fields nu, eta2, h2" in why
     assert numbers_mismatch(Extended(), plugins) is None
-    assert numbers_mismatch(MorrisViscosity(), plugins) is None
 
     cfg = load_config(Path(__file__).resolve().parents[1] / "configs" / "rayleigh.yaml")
+    shipped = assemble(cfg)
+    for family, reg in registries().items():
+        for name in reg.entries:
+            try:
+                plugin = reg.get(name)()
+            except Exception:  # a plugin whose parameters have no defaults: not ours to build
+                continue
+            assert numbers_mismatch(plugin, shipped) is None, (family, name)
+
     monkeypatch.setattr(registries()["viscosity"], "create", lambda section: Concatenated())
     with pytest.raises(PluginError, match="compiled_params returns a plain tuple"):
         assemble(cfg)

@@ -26,7 +26,7 @@ FAST = {"reassoc"}
 # Not inlined by numba (its inline="always" retypes a function at every call site): each loop
 # then typed the kernel's whole chain again, which made compiling cost most of a cold start.
 # Compiled once here with the loops' own flags, they are inlined by LLVM instead, and the loops
-# still vectorise (the bench's guard counts it; docs/decisions.md has what it changed).
+# still vectorise (the bench's guard counts the density loop's; docs/decisions.md has the rest).
 
 
 @nb.njit(cache=True, fastmath=FAST)

@@ -400,16 +400,13 @@ def _number_front(ax) -> None:
     for text, k in _front_groups(front_px, r_front):
         p, xy = front_px[k], (fc[k], fe[k])
         w, h = (4.0 * len(text) + 2) * scale / 2, 8.0 * scale / 2  # half sizes, fontsize 7
-        best = None
-        for d in (11, 15, 20, 26, 34, 44):
-            for ux, uy in NUMBER_SIDES:
-                c = p + d * scale * np.array([ux, uy])
-                if _number_fits(c, w, h, box, placed, front_px, all_px, r_front, r_point):
-                    best = (d, c)
-                    break
-            if best:
-                break
-        d, c = best or (11, p + 11 * scale * np.array(NUMBER_SIDES[0]))
+        # the first place, nearest first, with room; failing that the one with the most
+        places = [(d, p + d * scale * np.array(u)) for d in (11, 15, 20, 26, 34, 44)
+                  for u in NUMBER_SIDES]
+        room = [_number_room(c, w, h, box, placed, front_px, all_px, r_front, r_point)
+                for _, c in places]
+        fit = [i for i, r in enumerate(room) if r > 1]
+        d, c = places[fit[0] if fit else int(np.argmax(room))]
         placed.append((c, w, h))
         off = (c - p) / scale
         ax.annotate(text, xy, xytext=tuple(off),
@@ -433,20 +430,21 @@ def _front_groups(front_px: np.ndarray, radius: float) -> list[tuple[str, int]]:
     return [(text(run), run[-1]) for run in runs]
 
 
-def _number_fits(c, w, h, box, placed, front_px, all_px, r_front, r_point) -> bool:
-    """A number's box (centre c, half sizes w, h) inside the axes, clear of the points (their
-    markers' radii) and of the numbers placed so far."""
+def _number_room(c, w, h, box, placed, front_px, all_px, r_front, r_point) -> float:
+    """The room (pixels) around a number's box (centre c, half sizes w, h): its least gap to a
+    point's marker and to a number placed so far; -inf outside the axes."""
     if c[0] - w < box.x0 + 2 or c[0] + w > box.x1 - 2 or c[1] - h < box.y0 + 2 \
             or c[1] + h > box.y1 - 2:
-        return False
+        return -np.inf
+    room = np.inf
     for pts, r in ((front_px, r_front), (all_px, r_point)):
-        # the distance from each point to the box, against the marker's radius
+        # the distance from each point to the box, less the marker's radius
         gap = np.hypot(np.maximum(np.abs(pts[:, 0] - c[0]) - w, 0.0),
-                       np.maximum(np.abs(pts[:, 1] - c[1]) - h, 0.0))
-        if (gap < r + 1).any():
-            return False
-    return all(abs(c[0] - q[0]) > w + qw + 1 or abs(c[1] - q[1]) > h + qh + 1
-               for q, qw, qh in placed)
+                       np.maximum(np.abs(pts[:, 1] - c[1]) - h, 0.0)) - r
+        room = min(room, gap.min(initial=np.inf))
+    for q, qw, qh in placed:
+        room = min(room, max(abs(c[0] - q[0]) - w - qw, abs(c[1] - q[1]) - h - qh))
+    return room
 
 
 def cost_and_error(df: pd.DataFrame, opts) -> pd.DataFrame:
@@ -887,7 +885,7 @@ def _evolution_panels(store, rows, cols, coord, opts, out, name, caption, solid_
                         sharey=True)
     for ax in axes.ravel()[len(rows):]:
         ax.set_visible(False)
-    for ax in axes.ravel()[:len(rows)]:  # a panel above an empty slot keeps its x ticks
+    for ax in axes.ravel()[:len(rows)]:  # every panel its x ticks (one above an empty slot too)
         ax.xaxis.set_tick_params(labelbottom=True)
     drawn = 0
     for ax, row in zip(axes.ravel(), rows):
