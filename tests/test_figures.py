@@ -62,10 +62,11 @@ def _texts(fig):
     return out, r
 
 
-def _points(fig):
-    """Every data point in display coordinates (lines' vertices, scatter offsets)."""
+def _points(fig, axes=None):
+    """Every data point in display coordinates (lines' vertices, scatter offsets), of ``axes``
+    (default: every axes of the figure)."""
     pts = []
-    for ax in fig.axes:
+    for ax in fig.axes if axes is None else axes:
         if not ax.get_visible():
             continue
         for line in ax.get_lines():
@@ -130,16 +131,7 @@ def _annotation_problems(fig, r) -> list[str]:
 
 
 def _points_of(ax) -> np.ndarray:
-    fig = ax.figure
-    keep = [a for a in fig.axes if a is not ax]
-    vis = [a.get_visible() for a in keep]
-    for a in keep:
-        a.set_visible(False)
-    try:
-        pts = _points(fig)
-    finally:
-        for a, v in zip(keep, vis):
-            a.set_visible(v)
+    pts = _points(ax.figure, [ax])
     return pts[np.all(np.isfinite(pts), axis=1)]
 
 

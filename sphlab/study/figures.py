@@ -60,6 +60,16 @@ def _figure(ncols=1, nrows=1, width=6.0, height=4.2, **kw):
                         squeeze=False, **kw)
 
 
+def _used(axes, n: int) -> list:
+    """The first n panels of a grid, the rest hidden; each keeps its x tick labels, so that a
+    panel above an empty slot of a shared-x grid is not left without them."""
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    for ax in axes.ravel()[:n]:
+        ax.xaxis.set_tick_params(labelbottom=True)
+    return list(axes.ravel()[:n])
+
+
 def _legend(ax, **kw) -> None:
     """The legend to the right of the axes, never over the data."""
     handles, labels = ax.get_legend_handles_labels()
@@ -206,12 +216,8 @@ def _series_axes(df, groups, width=6.0, height=4.2, facets=True):
     nrows = -(-len(values) // ncols)
     fig, axes = _figure(ncols, nrows, width=width if ncols == 1 else 3.6 * ncols + 2.0,
                         height=height if nrows == 1 else 3.2 * nrows, sharex=True, sharey=True)
-    for ax in axes.ravel()[len(values):]:
-        ax.set_visible(False)
-    for ax in axes.ravel()[:len(values)]:  # a panel above an empty slot keeps its x ticks
-        ax.xaxis.set_tick_params(labelbottom=True)
     panels = []
-    for ax, v in zip(axes.ravel(), values):
+    for ax, v in zip(_used(axes, len(values)), values):
         series = [(sub, enc.style(sub.iloc[0], k), label(sub.iloc[0], cols) if groups else None)
                   for k, (_, sub) in enumerate(parts)
                   if facet is None or fmt(sub.iloc[0][facet]) == v]
@@ -351,8 +357,9 @@ def flows(df: pd.DataFrame) -> list[tuple[str | None, pd.DataFrame]]:
     return [(sc, df[df["scene.name"] == sc]) for sc in dict.fromkeys(df["scene.name"].dropna())]
 
 
-def _front_panel(ax, sub: pd.DataFrame, series, groups, numeric_axes) -> list[str]:
-    """One flow's runs and its own Pareto front, numbered; returns the front's names."""
+def _front_panel(ax, sub: pd.DataFrame, series, groups, numeric_axes) -> tuple[list, tuple]:
+    """One flow's runs and its own Pareto front; returns the front's names and (front costs,
+    front errors, every run's cost, every run's error) for :func:`_number_front`."""
     for part, style, lab in series:
         pts = part.loc[part.index.intersection(sub.index)]
         if pts.empty:
@@ -370,8 +377,8 @@ def _front_panel(ax, sub: pd.DataFrame, series, groups, numeric_axes) -> list[st
     ax.set_yscale("log")
     for axis in (ax.xaxis, ax.yaxis):
         _plain_log_ticks(axis)
-    ax._front = (fc, fe, sub["_cost"].to_numpy(), sub["_err"].clip(lower=1e-6).to_numpy())
-    return _front_names(sub.iloc[front], groups, numeric_axes)
+    points = (fc, fe, sub["_cost"].to_numpy(), sub["_err"].clip(lower=1e-6).to_numpy())
+    return _front_names(sub.iloc[front], groups, numeric_axes), points
 
 
 FRONT_S = 130  # the front's circles, points^2
@@ -380,11 +387,11 @@ FRONT_S = 130  # the front's circles, points^2
 NUMBER_SIDES = [(-0.71, -0.71), (0.0, -1.0), (-1.0, 0.0), (0.45, -0.89), (-0.89, 0.45)]
 
 
-def _number_front(ax) -> None:
+def _number_front(ax, points: tuple) -> None:
     """Number the front's points (named in the caption) where a number covers no point, no
     other number and stays inside the axes, led back to its point by a line when it had to go
     further out. Called after a draw, when the layout has fixed the axes on the canvas."""
-    fc, fe, cost, err = ax._front
+    fc, fe, cost, err = points
     scale = ax.figure.dpi / 72.0  # pixels per point
     to_px = ax.transData.transform
     front_px, all_px = to_px(np.column_stack([fc, fe])), to_px(np.column_stack([cost, err]))
@@ -493,11 +500,10 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path,
     nrows = -(-len(by_flow) // ncols)
     fig, axes = _figure(ncols, nrows, width=6.0 if ncols == 1 else 3.8 * ncols + 2.0,
                         height=4.2 if nrows == 1 else 3.4 * nrows)
-    for ax in axes.ravel()[len(by_flow):]:
-        ax.set_visible(False)
-    fronts, panels = [], []
-    for ax, (scene, sub) in zip(axes.ravel(), by_flow):
-        names = _front_panel(ax, sub, series, groups, numeric_axes)
+    fronts, panels, numbered = [], [], []
+    for ax, (scene, sub) in zip(_used(axes, len(by_flow)), by_flow):
+        names, points = _front_panel(ax, sub, series, groups, numeric_axes)
+        numbered.append((ax, points))
         listed = ", ".join(f"{k}: {n}" for k, n in enumerate(names, 1))
         fronts.append(f"{scene}: {listed}" if scene else listed)
         if scene:
@@ -507,8 +513,8 @@ def speed_accuracy(df: pd.DataFrame, swept: list, opts, out: Path,
         panels.append((ax, series))
     _key_legend(fig, panels, enc)
     fig.canvas.draw()  # the layout places the axes; the numbers are placed on it
-    for ax, _ in panels:
-        _number_front(ax)
+    for ax, points in numbered:
+        _number_front(ax, points)
     _save(fig, out / name)
     metric = " or ".join(opts.metrics())
     return [(name, f"{readable(opts.cost)} against |{metric} - "
@@ -553,7 +559,8 @@ def _axis(df: pd.DataFrame, col: str, missing: float) -> tuple[pd.Series, list |
 def _missing_at(raw: pd.Series, key: str, missing: float) -> float | None:
     """Where a map draws the runs without ``key``, when that place is no value of theirs: a
     circular kernel's f is 0 (the kernel.f axis says so), a scheme's absent N is not."""
-    if key == "kernel.f" or not raw.isna().any() or (numeric(raw.to_frame(), key) == missing).any():
+    if key == "kernel.f" or not raw.isna().any() \
+            or (numeric(raw.to_frame(), key) == missing).any():
         return None
     return missing
 
@@ -612,9 +619,7 @@ def stability_map(df: pd.DataFrame, swept: list, opts, out: Path, name="stabilit
     nrows = -(-len(panels) // ncols)
     fig, axes = _figure(ncols, nrows, width=3.7 * ncols + 1.2, height=3.4 * nrows)
     names = {v: k for k, v in STATUS_ORDER.items()}
-    for ax in axes.ravel()[len(panels):]:
-        ax.set_visible(False)
-    for ax, (key, sub) in zip(axes.ravel(), panels):
+    for ax, (key, sub) in zip(_used(axes, len(panels)), panels):
         worst = sub.assign(_rank=sub["status"].map(STATUS_ORDER).fillna(3)) \
             .groupby(["_x", "_y"])["_rank"].max().reset_index()
         for rank, cell in worst.groupby("_rank"):
@@ -883,12 +888,8 @@ def _evolution_panels(store, rows, cols, coord, opts, out, name, caption, solid_
     nrows = -(-len(rows) // ncols)
     fig, axes = _figure(ncols, nrows, width=3.5 * ncols + 1.4, height=3.6 * nrows, sharex=True,
                         sharey=True)
-    for ax in axes.ravel()[len(rows):]:
-        ax.set_visible(False)
-    for ax in axes.ravel()[:len(rows)]:  # every panel its x ticks (one above an empty slot too)
-        ax.xaxis.set_tick_params(labelbottom=True)
     drawn = 0
-    for ax, row in zip(axes.ravel(), rows):
+    for ax, row in zip(_used(axes, len(rows)), rows):
         prof = _profiles(store, row["run_id"])
         if prof is None:
             continue

@@ -4,7 +4,8 @@ A wall model contributes one compiled function, ``project(cx, cy, nx, ny, prm) -
 applied to each fluid-wall term of the velocity corrector (paper Eq. 4); (nx, ny) is the wall's
 unit normal (see ``normal`` below) and ``prm`` the model's
 :meth:`~sphlab.registry.Plugin.compiled_params` (a tuple of floats, or a named tuple read by
-field; empty for the built-in models). Which walls are slip or no-slip is the scene's business, not the wall model's.
+field; empty for the built-in models). Which walls are slip or no-slip is the scene's business,
+not the wall model's.
 
 Every wall model also has three parameters (:class:`WallParams`; a wall model with parameters
 of its own subclasses it): the velocity a no-slip wall's particles carry in the viscous terms,

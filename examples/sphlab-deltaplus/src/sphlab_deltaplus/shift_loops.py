@@ -2,9 +2,9 @@
 
 :func:`sphlab.specialize.passes_for` reads this file as text and writes a copy with the run's
 kernel and wall-model functions (those its code and the prelude read) bound in the block
-below and sphlab's pair geometry after it (``FAST``, ``pair_w``, ``pair_geometry``), so that they
-are inlined into the loop and numba caches it on disk. Each row writes only its own outputs (a gather), so a ``prange`` loop
-gives the same bits with any thread count.
+below and sphlab's pair geometry after it (``FAST``, ``pair_w``, ``pair_geometry``), so that
+they are inlined into the loop and numba caches it on disk. Each row writes only its own
+outputs (a gather), so a ``prange`` loop gives the same bits with any thread count.
 """
 
 import numba as nb
