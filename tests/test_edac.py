@@ -117,7 +117,8 @@ def test_advective_correction_is_galilean_invariant():
         ax, ay = np.zeros(nf), np.zeros(nf)
         scheme.loops.momentum_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho,
                                    pr, zero, (vx, vy, vx + dvx, vy + dvy), nf, True,
-                                   st.wall_prm, conservative, ax, ay)
+                                   st.wall_prm, (conservative, 0.0), ax, ay, zero.copy(),
+                                   zero.copy())
         return ax, ay
 
     for conservative in (False, True):

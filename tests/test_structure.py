@@ -158,6 +158,40 @@ def test_one_pair_geometry_in_the_package():
     assert [p.name for p in defs] == ["prelude.py"], defs
 
 
+# Loops over a row that are not sums: they store a value per pair (a gather cannot), with why.
+STORES_PER_PAIR = {
+    "_gradient_row": "the corrector's stored pair gradients, read again by the correction",
+    "ppe_matrix": "the PPE matrix's entries, one per pair, in CSR order",
+}
+
+
+def _templates():
+    roots = [PACKAGE, *sorted((PACKAGE.parent / "examples").glob("*/src"))]
+    return [p for root in roots for p in sorted(root.rglob("*.py"))
+            if "# --- plugin bindings" in p.read_text() and p.name != "specialize.py"]
+
+
+def test_no_template_splits_a_row_into_fluid_and_wall_by_hand():
+    # every pair sum of every template (sphlab's and the example packages') goes through the
+    # engine's gather, which alone reads where a row's wall neighbours start
+    found = []
+    templates = _templates()
+    assert {p.name for p in templates} >= {"passes.py", "viscous_passes.py", "isph_loops.py",
+                                           "transport_loops.py", "shift_loops.py"}
+    for path in templates:
+        for fn in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(fn, ast.FunctionDef):
+                continue
+            for node in ast.walk(fn):
+                reads_first = (isinstance(node, ast.Name) and node.id == "first") or (
+                    isinstance(node, ast.Attribute) and node.attr == "first")
+                loops_a_row = (isinstance(node, ast.For) and isinstance(node.iter, ast.Call)
+                               and "counts" in ast.unparse(node.iter))
+                if reads_first or (loops_a_row and fn.name not in STORES_PER_PAIR):
+                    found.append(f"{path.name}:{node.lineno} in {fn.name}")
+    assert not found, found
+
+
 MAX_LINES = 60
 
 

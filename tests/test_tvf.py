@@ -105,9 +105,7 @@ def test_momentum_and_background_loops_match_a_brute_force_sum():
     st.neighbors_at(p.x, p.y)
     lp = scheme.loops
     lp.momentum_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, pr, pavg,
-                     (p.vx, p.vy, tvx, tvy), nf, True, st.wall_prm, True, out[0], out[1])
-    lp.background_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, nf, 2.5,
-                       True, st.wall_prm, out[2], out[3])
+                     (p.vx, p.vy, tvx, tvy), nf, True, st.wall_prm, (True, 2.5), *out)
     for got, ref in zip(out, _brute_momentum(st, pr, pavg, tvx, tvy, 2.5)):
         assert np.max(np.abs(got - ref)) < 1e-10 * np.max(np.abs(ref)), np.max(np.abs(got - ref))
 
@@ -123,7 +121,8 @@ def test_advective_correction_matches_a_brute_force_sum():
     ax, ay = np.zeros(nf), np.zeros(nf)
     st.neighbors_at(p.x, p.y)
     scheme.loops.momentum_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, pr,
-                               pavg, (p.vx, p.vy, tvx, tvy), nf, True, st.wall_prm, False, ax, ay)
+                               pavg, (p.vx, p.vy, tvx, tvy), nf, True, st.wall_prm, (False, 0.0),
+                               ax, ay, np.zeros(nf), np.zeros(nf))
     rx, ry, gx, gy = m4_grad_brute(p.x, p.y, 16.0)
     rho, m = p.rho, p.m
     V = m / rho

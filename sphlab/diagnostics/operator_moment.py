@@ -37,19 +37,15 @@ def particle_moments(st) -> np.ndarray:
     """M_a at each fluid particle, from the quadratic along the scene's shear axes."""
     p = st.p
     sx, sy, ex, ey = (np.ascontiguousarray(v, dtype=float) for v in st.scene.shear_axes(p.x, p.y))
-    out = np.zeros(st.nf)
-    st.passes.moment_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.rho, st.nf,
-                          st.wall_model.own_density, st.visc_prm, sx, sy, ex, ey, out)
-    return out
+    return st.engine.operator_moment(sx, sy, ex, ey)
 
 
 def mode_moment(st, mode) -> float:
     """M of the operator on a whole-scene field (vx, vy) with exact Laplacian (lx, ly)."""
     vx, vy, lx, ly = (np.ascontiguousarray(v, dtype=float) for v in mode)
-    nf, p = st.nf, st.p
+    nf = st.nf
     ax, ay = np.zeros(nf), np.zeros(nf)
-    st.passes.viscosity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, vx, vy, p.rho,
-                             nf, st.wall_model.own_density, st.visc_prm, ax, ay)
+    st.engine.viscous_acceleration(vx, vy, ax, ay)
     exact = np.sum(vx[:nf] * lx[:nf] + vy[:nf] * ly[:nf])
     return float(np.sum(vx[:nf] * ax + vy[:nf] * ay) / (st.viscosity.nu * exact))
 

@@ -73,6 +73,15 @@ class Scheme(Plugin):
         return {}
 
     @staticmethod
+    def begin_forces(st) -> None:
+        """The pair geometry at the particles' current positions, before a force evaluation:
+        the neighbour rows (rebuilt if a particle has moved too far), the orientation
+        strategy's axes and the kernel tensors with the rows refined to them."""
+        st.neighbors_at(st.p.x, st.p.y)
+        st.orientation.update(st)
+        st.update_tensor()
+
+    @staticmethod
     def set_walls(state, t_next: float, at_rest: bool) -> None:
         """The wall particles' velocities for the step from ``state.t`` to ``t_next``: the
         scene's (the Rayleigh plate starts), or zero in the relaxation at rest."""

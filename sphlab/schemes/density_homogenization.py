@@ -142,25 +142,21 @@ class DensityHomogenization(Scheme):
         """Summation density of every particle, walls included, at positions (x, y), into
         st.p.rho (the viscous terms read the walls' own when the wall model says so)."""
         st.neighbors_at(x, y)
-        st.passes.density_pass(st.kernel.shape(0.0), st.kern, st.nl.rows, x, y, st.period,
-                               st.p.m, len(st.p), st.p.rho)
+        st.engine.summation_density(x, y)
 
     def correct(self, st, x, y, c, out_x, out_y) -> None:
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
         p, pt = st.p, self._work["pt"]
         n = len(p) if st.wall_model.own_density else st.nf
         st.passes.homogenisation_pressure(p.rho, self.rho0, pt, n)
-        st.passes.pressure_pass(st.kern, st.nl.rows, x, y, st.period, st.props, pt, st.nf, c,
-                                st.wall_model.own_density, st.wall_prm, out_x, out_y)
+        st.engine.pressure_force(x, y, pt, c, out_x, out_y)
 
     def viscous(self, st, out_x, out_y) -> None:
         """Explicit viscous acceleration at x(t), with densities at x(t)."""
         p = st.p
         self.density(st, p.x, p.y)
         vx, vy = st.wall_model.viscous_velocities(st)
-        st.passes.viscosity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, vx, vy,
-                                 p.rho, st.nf, st.wall_model.own_density, st.visc_prm,
-                                 out_x, out_y)
+        st.engine.viscous_acceleration(vx, vy, out_x, out_y)
 
     def iterate(self, st, n_iter, vx, vy, xs, ys) -> None:
         """N corrector iterations in compiled code, returning to Python only to rebuild the list."""
@@ -223,9 +219,7 @@ class DensityHomogenization(Scheme):
         prm, p, nf, w = self.params, st.p, st.nf, self._work
         dt = prm.dt
         self.set_walls(st, st.t + dt, at_rest)
-        st.neighbors_at(p.x, p.y)
-        st.orientation.update(st)
-        st.update_tensor()
+        self.begin_forces(st)
 
         vx, vy = w["vx"], w["vy"]
         vx[:] = p.vx[:nf]

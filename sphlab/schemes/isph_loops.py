@@ -61,27 +61,35 @@ def divergence(kern, rows, x, y, period, props, vx, vy, rho, nf, n, wprm, div):
     pass), so that a flow sliding along normal-only walls is not compressed by their corrugation;
     wall-wall terms are plain (walls move rigidly: zero, or the plate's shear with the lid).
     """
-    table, counts, first = rows
-    m = props.m
     for a in nb.prange(n):
-        s = 0.0
-        wall_a = a >= nf
-        for k in range(first[a]):  # fluid neighbours: projected with a's normal if a is a wall
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            # a is the wall particle here: the normal at b's foot on a's wall
-            px, py = wall_term(props, a, -rx, -ry, gx, gy, wprm)
-            gx = px if wall_a else gx
-            gy = py if wall_a else gy
-            s += m[b] * ((vx[b] - vx[a]) * gx + (vy[b] - vy[a]) * gy)
-        for k in range(first[a], counts[a]):  # wall neighbours: with b's normal if a is fluid
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
-            gx = gx if wall_a else px
-            gy = gy if wall_a else py
-            s += m[b] * ((vx[b] - vx[a]) * gx + (vy[b] - vy[a]) * gy)
+        s = gather(divergence_fluid, divergence_wall, (0.0,), a, rows,
+                   (kern, x, y, period, props, vx, vy, nf, wprm))[0]
         div[a] = s / rho[a]
+
+
+@pair_term
+def divergence_fluid(a, b, k, args):
+    """A fluid neighbour: projected with a's normal if a is a wall particle (the normal at
+    b's foot on a's wall)."""
+    kern, x, y, period, props, vx, vy, nf, wprm = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    px, py = wall_term(props, a, -rx, -ry, gx, gy, wprm)
+    wall_a = a >= nf
+    gx = px if wall_a else gx
+    gy = py if wall_a else gy
+    return (props.m[b] * ((vx[b] - vx[a]) * gx + (vy[b] - vy[a]) * gy),)
+
+
+@pair_term
+def divergence_wall(a, b, k, args):
+    """A wall neighbour: projected with b's normal if a is fluid."""
+    kern, x, y, period, props, vx, vy, nf, wprm = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
+    wall_a = a >= nf
+    gx = gx if wall_a else px
+    gy = gy if wall_a else py
+    return (props.m[b] * ((vx[b] - vx[a]) * gx + (vy[b] - vy[a]) * gy),)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -97,42 +105,46 @@ def shifting_terms(kern, rows, x, y, period, props, vx, vy, rho, rho0, nf, wprm,
     viscous terms see, ghosts for no-slip walls, so that the gradient continues the profile);
     slip walls' particles count in grad C only.
     """
-    table, counts, first = rows
-    m, noslip = props.m, props.noslip
     for a in nb.prange(nf):
-        cx = 0.0
-        cy = 0.0
-        g0 = 0.0
-        g1 = 0.0
-        g2 = 0.0
-        g3 = 0.0
-        for k in range(counts[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
-            wall = k >= first[a]  # the row lists its fluid neighbours first
-            gx = px if wall else gx
-            gy = py if wall else gy
-            # a wall particle's volume is its lattice's, m / rho0: its own summation density
-            # is low in the outer rows (nothing beyond), which would push the fluid off the wall
-            v = m[b] / (rho0 if wall else rho[b])
-            cx += v * gx
-            cy += v * gy
-            v = m[b] / rho[b]
-            # a slip wall's particles carry no velocity the fluid's gradient continues into
-            keep = 0.0 if (wall and noslip[b] == 0) else 1.0
-            du = keep * (vx[b] - vx[a])
-            dv = keep * (vy[b] - vy[a])
-            g0 += v * du * gx
-            g1 += v * du * gy
-            g2 += v * dv * gx
-            g3 += v * dv * gy
+        args = (kern, x, y, period, props, vx, vy, rho, rho0, wprm)
+        cx, cy, g0, g1, g2, g3 = gather(shifting_fluid, shifting_wall,
+                                        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), a, rows, args)
         cgrad[a, 0] = cx
         cgrad[a, 1] = cy
         vgrad[a, 0] = g0
         vgrad[a, 1] = g1
         vgrad[a, 2] = g2
         vgrad[a, 3] = g3
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def shifting_pair(a, b, gx, gy, vc, keep, args):
+    """(V_b grad W, V_b (v_b - v_a) (x) grad W), with V_b = vc for grad C and the velocity
+    difference scaled by ``keep``."""
+    _, _, _, _, props, vx, vy, rho, _, _ = args
+    v = props.m[b] / rho[b]
+    du = keep * (vx[b] - vx[a])
+    dv = keep * (vy[b] - vy[a])
+    return vc * gx, vc * gy, v * du * gx, v * du * gy, v * dv * gx, v * dv * gy
+
+
+@pair_term
+def shifting_fluid(a, b, k, args):
+    kern, x, y, period, props, _, _, rho, _, _ = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    return shifting_pair(a, b, gx, gy, props.m[b] / rho[b], 1.0, args)
+
+
+@pair_term
+def shifting_wall(a, b, k, args):
+    """A wall particle's volume is its lattice's, m / rho0: its own summation density is low
+    in the outer rows (nothing beyond), which would push the fluid off the wall; a slip wall's
+    particles carry no velocity the fluid's gradient continues into."""
+    kern, x, y, period, props, _, _, _, rho0, wprm = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
+    keep = 0.0 if props.noslip[b] == 0 else 1.0
+    return shifting_pair(a, b, px, py, props.m[b] / rho0, keep, args)
 
 
 @nb.njit(cache=True)
@@ -169,23 +181,24 @@ def difference_gradient(kern, rows, x, y, period, props, pr, rho, nf, wprm, outx
     pressure acts on a disordered lattice). Wall neighbours take their own solved pressure,
     their gradient through the wall model's ``project``.
     """
-    table, counts, first = rows
-    m = props.m
     for a in nb.prange(nf):
-        sx = 0.0
-        sy = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            f = m[b] / rho[b] * (pr[b] - pr[a])
-            sx += f * gx
-            sy += f * gy
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            f = m[b] / rho[b] * (pr[b] - pr[a])
-            wx, wy = wall_term(props, b, rx, ry, f * gx, f * gy, wprm)
-            sx += wx
-            sy += wy
+        sx, sy = gather(difference_fluid, difference_wall, (0.0, 0.0), a, rows,
+                        (kern, x, y, period, props, pr, rho, wprm))
         outx[a] = -sx / rho[a]
         outy[a] = -sy / rho[a]
+
+
+@pair_term
+def difference_fluid(a, b, k, args):
+    kern, x, y, period, props, pr, rho, _ = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    f = props.m[b] / rho[b] * (pr[b] - pr[a])
+    return f * gx, f * gy
+
+
+@pair_term
+def difference_wall(a, b, k, args):
+    kern, x, y, period, props, pr, rho, wprm = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    f = props.m[b] / rho[b] * (pr[b] - pr[a])
+    return wall_term(props, b, rx, ry, f * gx, f * gy, wprm)

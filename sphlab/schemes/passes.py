@@ -67,14 +67,17 @@ def density_pass(w0, kern, rows, x, y, period, m, n, rho):
 def density_range(w0, kern, rows, x, y, period, m, lo, hi, rho):
     """Eq. 1 for the particles lo <= a < hi (the walls alone: lo = nf, hi = n); w0 = w(0)."""
     sdet = kern.sdet
-    table, counts = rows.table, rows.counts
     for a in nb.prange(lo, hi):
-        s = m[a] * sdet[a] * w0
-        for k in range(counts[a]):
-            b = table[a, k]
-            rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-            s += m[b] * pair_w(kern, a, b, rx, ry)
-        rho[a] = s
+        rho[a] = gather_row(density_term, (m[a] * sdet[a] * w0,), a, rows,
+                            (kern, x, y, period, m))[0]
+
+
+@pair_term
+def density_term(a, b, k, args):
+    """m_b W_ab, over fluid and wall neighbours alike."""
+    kern, x, y, period, m = args
+    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
+    return (m[b] * pair_w(kern, a, b, rx, ry),)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -119,24 +122,26 @@ def stored_pressure_pass(rows, x, y, period, props, pt, nf, c, wall_own, wprm, p
                          outy):
     """:func:`pressure_pass` from the gradients :func:`density_gradient_pass` stored (the
     positions for the wall normals only)."""
-    table, counts, first = rows
-    m = props.m
     for a in nb.prange(nf):
-        sx = 0.0
-        sy = 0.0
-        for k in range(first[a]):
-            f = m[table[a, k]] * (pt[a] + pt[table[a, k]])
-            sx += f * pgx[a, k]
-            sy += f * pgy[a, k]
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            f = m[b] * (pt[a] + (pt[b] if wall_own else pt[a]))
-            rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-            wx, wy = wall_term(props, b, rx, ry, f * pgx[a, k], f * pgy[a, k], wprm)
-            sx += wx
-            sy += wy
+        sx, sy = gather(stored_pressure_fluid, stored_pressure_wall, (0.0, 0.0), a, rows,
+                        (x, y, period, props, pt, wall_own, wprm, pgx, pgy))
         outx[a] = -c * sx
         outy[a] = -c * sy
+
+
+@pair_term
+def stored_pressure_fluid(a, b, k, args):
+    _, _, _, props, pt, _, _, pgx, pgy = args
+    f = props.m[b] * (pt[a] + pt[b])
+    return f * pgx[a, k], f * pgy[a, k]
+
+
+@pair_term
+def stored_pressure_wall(a, b, k, args):
+    x, y, period, props, pt, wall_own, wprm, pgx, pgy = args
+    f = props.m[b] * (pt[a] + (pt[b] if wall_own else pt[a]))
+    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
+    return wall_term(props, b, rx, ry, f * pgx[a, k], f * pgy[a, k], wprm)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -146,30 +151,32 @@ def corrector_torque(rows, x, y, period, m, pt, nf, c, pg, tau):
     ``pg``, at the tentative positions) and the lever r_ab at the step's positions (x, y),
     about which a step's change of angular momentum is taken (x(t + dt) = x(t) + dt v).
     Each pair's torque is shared equally by its two particles, so sum_a tau_a is the torque."""
-    table, first = rows.table, rows.first
-    pgx, pgy = pg
     for a in nb.prange(nf):
-        s = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-            s += m[b] * (pt[a] + pt[b]) * (rx * pgy[a, k] - ry * pgx[a, k])
+        s = gather_fluid(torque_term, (0.0,), a, rows, (x, y, period, m, pt, pg))[0]
         tau[a] += -0.5 * c * m[a] * s
+
+
+@pair_term
+def torque_term(a, b, k, args):
+    x, y, period, m, pt, pg = args
+    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
+    return (m[b] * (pt[a] + pt[b]) * (rx * pg[1][a, k] - ry * pg[0][a, k]),)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def couple_weights(kern, rows, x, y, xs, ys, period, nf, lever):
     """lever_a = sum_b W_ab (r_ab . r*_ab) over fluid neighbours: the torque about the step's
     positions (r) of unit couple forces W_ab z x r*_ab at the tentative ones (r*)."""
-    table, first = rows.table, rows.first
     for a in nb.prange(nf):
-        s = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-            sx, sy = displacement(xs[a], ys[a], xs[b], ys[b], period)
-            s += pair_w(kern, a, b, sx, sy) * (rx * sx + ry * sy)
-        lever[a] = s
+        lever[a] = gather_fluid(lever_term, (0.0,), a, rows, (kern, x, y, xs, ys, period))[0]
+
+
+@pair_term
+def lever_term(a, b, k, args):
+    kern, x, y, xs, ys, period = args
+    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
+    sx, sy = displacement(xs[a], ys[a], xs[b], ys[b], period)
+    return (pair_w(kern, a, b, sx, sy) * (rx * sx + ry * sy),)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -182,20 +189,21 @@ def couple_pass(kern, rows, xs, ys, period, m, nf, tau, lever, vx, vy):
     symmetric in (a, b), so sum f = 0 (linear momentum kept) and their torque is
     -sum_a tau_a, the corrector's own, spread over each particle's kernel neighbourhood.
     A particle without fluid neighbours (lever 0) gives nothing; its torque stays."""
-    table, first = rows.table, rows.first
     for a in nb.prange(nf):
         ta = tau[a] / lever[a] if lever[a] > 0.0 else 0.0
-        sx = 0.0
-        sy = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry = displacement(xs[a], ys[a], xs[b], ys[b], period)
-            tb = tau[b] / lever[b] if lever[b] > 0.0 else 0.0
-            lam = -(ta + tb) * pair_w(kern, a, b, rx, ry)
-            sx -= lam * ry
-            sy += lam * rx
+        sx, sy = gather_fluid(couple_term, (0.0, 0.0), a, rows, (kern, xs, ys, period, tau, lever,
+                                                                 ta))
         vx[a] += sx / m[a]
         vy[a] += sy / m[a]
+
+
+@pair_term
+def couple_term(a, b, k, args):
+    kern, xs, ys, period, tau, lever, ta = args
+    rx, ry = displacement(xs[a], ys[a], xs[b], ys[b], period)
+    tb = tau[b] / lever[b] if lever[b] > 0.0 else 0.0
+    lam = -(ta + tb) * pair_w(kern, a, b, rx, ry)
+    return -(lam * ry), lam * rx
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -210,26 +218,27 @@ def pressure_pass(kern, rows, x, y, period, props, pt, nf, c, wall_own, wprm, ou
     pt_b (``wall_own``; pt must then hold the walls' values too) or the mirror pt_b = pt_a, and
     pass through the wall model's ``project`` with the wall's normal at a (``wall_term``).
     """
-    table, counts, first = rows
-    m = props.m
     for a in nb.prange(nf):
-        sx = 0.0
-        sy = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            f = m[b] * (pt[a] + pt[b])
-            sx += f * gx
-            sy += f * gy
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            f = m[b] * (pt[a] + (pt[b] if wall_own else pt[a]))
-            wx, wy = wall_term(props, b, rx, ry, f * gx, f * gy, wprm)
-            sx += wx
-            sy += wy
+        sx, sy = gather(pressure_fluid, pressure_wall, (0.0, 0.0), a, rows,
+                        (kern, x, y, period, props, pt, wall_own, wprm))
         outx[a] = -c * sx
         outy[a] = -c * sy
+
+
+@pair_term
+def pressure_fluid(a, b, k, args):
+    kern, x, y, period, props, pt, _, _ = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    f = props.m[b] * (pt[a] + pt[b])
+    return f * gx, f * gy
+
+
+@pair_term
+def pressure_wall(a, b, k, args):
+    kern, x, y, period, props, pt, wall_own, wprm = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    f = props.m[b] * (pt[a] + (pt[b] if wall_own else pt[a]))
+    return wall_term(props, b, rx, ry, f * gx, f * gy, wprm)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -240,25 +249,30 @@ def continuity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, dhc, eta2,
     through the wall model's ``project``; the diffusion skips wall particles, whose mirrored
     density equals rho_a.
     """
-    table, counts, first = rows
-    m = props.m
     for a in nb.prange(nf):
-        s = 0.0
-        d = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            s += m[b] * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy)
-            # summed at dhc = 0 too, where the select below drops it: a branch on dhc here
-            # kept the loop from vectorising
-            d += (m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
-                  / (rx * rx + ry * ry + eta2))
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
-            s += m[b] * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py)
+        s, d = gather(continuity_fluid, continuity_wall, (0.0, 0.0), a, rows,
+                      (kern, x, y, period, props, vx, vy, rho, eta2, wprm))
         drho[a] = s + (dhc * d if dhc > 0.0 else 0.0)  # d is summed unconditionally
+
+
+@pair_term
+def continuity_fluid(a, b, k, args):
+    """The divergence term and the delta-SPH diffusion term, summed at dhc = 0 too, where the
+    pass drops it: a branch on dhc here kept the loop from vectorising."""
+    kern, x, y, period, props, vx, vy, rho, eta2, _ = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    m = props.m
+    return (m[b] * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy),
+            m[b] / rho[b] * 2.0 * (rho[a] - rho[b]) * (rx * gx + ry * gy)
+            / (rx * rx + ry * ry + eta2))
+
+
+@pair_term
+def continuity_wall(a, b, k, args):
+    kern, x, y, period, props, vx, vy, _, _, wprm = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
+    return props.m[b] * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py), 0.0
 
 
 @nb.njit(cache=True)
@@ -280,21 +294,21 @@ def ghost_velocity_pass(kern, rows, x, y, period, vx, vy, nf, n, gvx, gvy):
     the wall surface (halfway between the particles it reflects), not at the wall rows.
     A wall particle without fluid in its support carries the wall's velocity.
     """
-    table, first = rows.table, rows.first
     for w in nb.prange(nf, n):
-        sw = 0.0
-        su = 0.0
-        sv = 0.0
-        for k in range(first[w]):
-            b = table[w, k]
-            rx, ry = displacement(x[w], y[w], x[b], y[b], period)
-            ww = pair_w(kern, w, b, rx, ry)
-            sw += ww
-            su += ww * vx[b]
-            sv += ww * vy[b]
+        sw, su, sv = gather_fluid(ghost_term, (0.0, 0.0, 0.0), w, rows,
+                                  (kern, x, y, period, vx, vy))
         some = sw > 0.0
         gvx[w] = 2.0 * vx[w] - (su / sw if some else vx[w])
         gvy[w] = 2.0 * vy[w] - (sv / sw if some else vy[w])
+
+
+@pair_term
+def ghost_term(w, b, k, args):
+    """(W_wb, W_wb v_b) for a fluid particle b of wall particle w's row."""
+    kern, x, y, period, vx, vy = args
+    rx, ry = displacement(x[w], y[w], x[b], y[b], period)
+    ww = pair_w(kern, w, b, rx, ry)
+    return ww, ww * vx[b], ww * vy[b]
 
 
 @nb.njit(cache=True)

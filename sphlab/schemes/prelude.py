@@ -13,15 +13,11 @@ if __name__ == "sphlab.schemes.prelude":
                       "sphlab.specialize.passes_for, never imported")
 
 # --- prelude: sphlab.specialize copies the lines below into every specialised template
+from sphlab.engine.gather import (FAST, gather, gather_fluid, gather_row,  # noqa: E402, F401
+                                  pair_term)
 from sphlab.loop_inputs import single_kernel  # noqa: E402
 from sphlab.space import displacement  # noqa: E402
 from sphlab.walls.surface import wall_normal  # noqa: E402
-
-# Reassociation in the pair sums, so that they vectorise (not "fast" NaN/inf handling, which the
-# stability monitor relies on). No "contract" (fused multiply-add): with numba 0.68 a parallel
-# loop's FMA fusion differs between the freshly compiled code and the same code loaded from the
-# disk cache, so a run's bits depended on whether the cache was warm (tests/test_determinism.py).
-FAST = {"reassoc"}
 
 # Not inlined by numba (its inline="always" retypes a function at every call site): each loop
 # then typed the kernel's whole chain again, which made compiling cost most of a cold start.

@@ -236,8 +236,7 @@ class ProjectionISPH(Scheme):
     def density(self, st, x, y) -> None:
         """Summation density of every particle, walls included, at (x, y), into st.p.rho."""
         st.neighbors_at(x, y)
-        st.passes.density_pass(st.kernel.shape(0.0), st.kern, st.nl.rows, x, y, st.period,
-                               st.p.m, len(st.p), st.p.rho)
+        st.engine.summation_density(x, y)
 
     def matrix(self, st):
         """K (CSR, every particle) at the current positions, densities and neighbour table."""
@@ -320,19 +319,16 @@ class ProjectionISPH(Scheme):
         else:
             pt = w["pt"]
             np.divide(pr, p.rho * p.rho, out=pt)
-            st.passes.pressure_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, pt, nf,
-                                    1.0, st.wall_model.own_density, st.wall_prm, w["ax"], w["ay"])
+            st.engine.pressure_force(p.x, p.y, pt, 1.0, w["ax"], w["ay"])
         vx += dt * w["ax"]
         vy += dt * w["ay"]
 
     def predictor(self, st, vx, vy) -> None:
         """v* = v^n + dt a_visc + the scene's terms (fluid velocities in place)."""
-        p, dt, w = st.p, self.params.dt, self._work
+        dt, w = self.params.dt, self._work
         if st.viscosity.active:
             gvx, gvy = st.wall_model.viscous_velocities(st)
-            st.passes.viscosity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, gvx,
-                                     gvy, p.rho, st.nf, st.wall_model.own_density, st.visc_prm,
-                                     w["ax"], w["ay"])
+            st.engine.viscous_acceleration(gvx, gvy, w["ax"], w["ay"])
             vx += dt * w["ax"]
             vy += dt * w["ay"]
         st.scene.predictor(st, vx, vy, dt)
@@ -362,9 +358,7 @@ class ProjectionISPH(Scheme):
             p.y += theta * dt * p.vy
             st.hold_walls(p.x, p.y)
             wrap(p.x, p.y, st.origin, st.period)
-        st.neighbors_at(p.x, p.y)
-        st.orientation.update(st)
-        st.update_tensor()
+        self.begin_forces(st)
         self.density(st, p.x, p.y)
         vx, vy = w["vx"], w["vy"]
         vx[:] = p.vx[:nf]

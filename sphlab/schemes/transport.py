@@ -166,8 +166,7 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
 
     def _summation(self, st, x, y) -> None:
         st.neighbors_at(x, y)
-        st.passes.density_pass(st.kernel.shape(0.0), st.kern, st.nl.rows, x, y, st.period,
-                               st.p.m, len(st.p), st.p.rho)
+        st.engine.summation_density(x, y)
 
     def _pressure(self, st, at_rest: bool) -> None:
         """Fill work pr (fluid, and walls when their own density counts) and pavg; ``at_rest``:
@@ -177,22 +176,18 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
     def _forces(self, st, at_rest: bool) -> None:
         """a and b at the current state into work ax, ay, bx, by (summation density first)."""
         p, w, nf, lp = st.p, self._work, st.nf, self.loops
-        st.neighbors_at(p.x, p.y)
-        st.orientation.update(st)
-        st.update_tensor()
+        self.begin_forces(st)
         self._summation(st, p.x, p.y)
         self._pressure(st, at_rest)
         own, rows = st.wall_model.own_density, st.nl.rows
         vel = (p.vx, p.vy, w["tvx"], w["tvy"])
+        stress = (self.params.stress == "conservative", self.pb)
         lp.momentum_pass(st.kern, rows, p.x, p.y, st.period, st.props, p.rho, w["pr"],
-                         w["pavg"], vel, nf, own, st.wall_prm,
-                         self.params.stress == "conservative", w["ax"], w["ay"])
-        lp.background_pass(st.kern, rows, p.x, p.y, st.period, st.props, p.rho, nf, self.pb,
-                           own, st.wall_prm, w["bx"], w["by"])
+                         w["pavg"], vel, nf, own, st.wall_prm, stress, w["ax"], w["ay"],
+                         w["bx"], w["by"])
         if st.viscosity.active and not at_rest:
             vx, vy = st.wall_model.viscous_velocities(st)
-            st.passes.viscosity_pass(st.kern, rows, p.x, p.y, st.period, st.props, vx, vy,
-                                     p.rho, nf, own, st.visc_prm, w["vax"], w["vay"])
+            st.engine.viscous_acceleration(vx, vy, w["vax"], w["vay"])
             w["ax"] += w["vax"]
             w["ay"] += w["vay"]
         self._check_force_bound(st)

@@ -42,93 +42,71 @@ def stress_dot(vxa, vya, dua, dva, rho_a, vxb, vyb, dub, dvb, rho_b, gx, gy):
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def momentum_pass(kern, rows, x, y, period, props, rho, pr, pavg, vel, nf, wall_own, wprm,
-                  conservative, ax, ay):
-    """The transport-velocity momentum equation without viscosity, for fluid particles a < nf
-    (Adami, Hu & Adams 2013, Eq. 8; Ramachandran & Puri 2019, for internal flows):
+                  stress, ax, ay, bx, by):
+    """The transport-velocity momentum equation without viscosity, and the background-pressure
+    acceleration of the transport velocity, for fluid particles a < nf, in one loop (they share
+    each pair's geometry and weight):
 
         a_a = 1/m_a sum_b (V_a^2 + V_b^2) [-(p~_ab - pavg_a) grad W + (A_a + A_b)/2 . grad W],
-        p~_ab = (rho_b p_a + rho_a p_b) / (rho_a + rho_b),   A = rho v (v~ - v)^T.
+        b_a = -(p_b / m_a) sum_b (V_a^2 + V_b^2) grad W,
+        p~_ab = (rho_b p_a + rho_a p_b) / (rho_a + rho_b),   A = rho v (v~ - v)^T
 
+    (Adami, Hu & Adams 2013, Eq. 8 and 13; Ramachandran & Puri 2019, for internal flows).
     ``vel`` = (vx, vy, tvx, tvy). ``pavg`` is 0, or each particle's neighbourhood mean pressure
     (EDAC's subtraction, after Basa, Quinlan & Lastiwka 2009). Wall particles carry no
-    transport correction (v~ = v): they add the pressure term only.
+    transport correction (v~ = v): they add the pressure term only. b is zero on a uniform
+    lattice and pushes particles from crowded to sparse places.
 
-    ``conservative``: the stress term above (pair terms, momentum conserved), or else its
-    Galilean-invariant part a_a += sum_b V_b (v_b - v_a) ((v~_a - v_a) . grad W), zero for a
-    uniform v on any arrangement (sphlab/schemes/transport.py, "stress").
+    ``stress`` = (conservative, p_b). ``conservative``: the stress term above (pair terms,
+    momentum conserved), or else its Galilean-invariant part
+    a_a += sum_b V_b (v_b - v_a) ((v~_a - v_a) . grad W), zero for a uniform v on any
+    arrangement (sphlab/schemes/transport.py, "stress").
     """
-    table, counts, first = rows
     m = props.m
-    vx, vy, tvx, tvy = vel
+    conservative, pb = stress
     for a in nb.prange(nf):
-        ra = rho[a]
-        va = m[a] / ra
-        dua, dva = tvx[a] - vx[a], tvy[a] - vy[a]
-        sx = 0.0
-        sy = 0.0
-        qx = 0.0
-        qy = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            rb = rho[b]
-            vb = m[b] / rb
-            w = va * va + vb * vb
-            pab = (rb * pr[a] + ra * pr[b]) / (ra + rb) - pavg[a]
-            if conservative:
-                tx, ty = stress_dot(vx[a], vy[a], dua, dva, ra, vx[b], vy[b], tvx[b] - vx[b],
-                                    tvy[b] - vy[b], rb, gx, gy)
-                sx += w * (tx - pab * gx)
-                sy += w * (ty - pab * gy)
-            else:
-                dg = vb * (dua * gx + dva * gy)
-                sx -= w * pab * gx
-                sy -= w * pab * gy
-                qx += dg * (vx[b] - vx[a])
-                qy += dg * (vy[b] - vy[a])
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            rb = rho[b] if wall_own else ra
-            vb = m[b] / rb
-            w = va * va + vb * vb
-            pab = (rb * pr[a] + ra * (pr[b] if wall_own else pr[a])) / (ra + rb) - pavg[a]
-            c = -w * pab
-            fx, fy = wall_term(props, b, rx, ry, c * gx, c * gy, wprm)
-            sx += fx
-            sy += fy
+        sx, sy, qx, qy, cx, cy = gather(
+            momentum_fluid, momentum_wall, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), a, rows,
+            (kern, x, y, period, props, rho, pr, pavg, vel, wall_own, wprm, conservative))
         ax[a] = sx / m[a] + qx
         ay[a] = sy / m[a] + qy
+        bx[a] = -pb * cx / m[a]
+        by[a] = -pb * cy / m[a]
 
 
-@nb.njit(cache=True, parallel=True, fastmath=FAST)
-def background_pass(kern, rows, x, y, period, props, rho, nf, pb, wall_own, wprm, bx, by):
-    """The background-pressure acceleration of the transport velocity, fluid a < nf (Adami, Hu
-    & Adams 2013, Eq. 13): b_a = -(p_b / m_a) sum_b (V_a^2 + V_b^2) grad W, over fluid and wall
-    neighbours; zero on a uniform lattice, it pushes particles from crowded to sparse places."""
-    table, counts, first = rows
-    m = props.m
-    for a in nb.prange(nf):
-        va = m[a] / rho[a]
-        sx = 0.0
-        sy = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            vb = m[b] / rho[b]
-            w = va * va + vb * vb
-            sx += w * gx
-            sy += w * gy
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            vb = m[b] / (rho[b] if wall_own else rho[a])
-            w = va * va + vb * vb
-            fx, fy = wall_term(props, b, rx, ry, w * gx, w * gy, wprm)
-            sx += fx
-            sy += fy
-        bx[a] = -pb * sx / m[a]
-        by[a] = -pb * sy / m[a]
+@pair_term
+def momentum_fluid(a, b, k, args):
+    kern, x, y, period, props, rho, pr, pavg, vel, _, _, conservative = args
+    vx, vy, tvx, tvy = vel
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    ra, rb = rho[a], rho[b]
+    va, vb = props.m[a] / ra, props.m[b] / rb
+    w = va * va + vb * vb
+    pab = (rb * pr[a] + ra * pr[b]) / (ra + rb) - pavg[a]
+    dua, dva = tvx[a] - vx[a], tvy[a] - vy[a]
+    if conservative:
+        tx, ty = stress_dot(vx[a], vy[a], dua, dva, ra, vx[b], vy[b], tvx[b] - vx[b],
+                            tvy[b] - vy[b], rb, gx, gy)
+        return w * (tx - pab * gx), w * (ty - pab * gy), 0.0, 0.0, w * gx, w * gy
+    dg = vb * (dua * gx + dva * gy)
+    return (-(w * pab * gx), -(w * pab * gy), dg * (vx[b] - vx[a]), dg * (vy[b] - vy[a]),
+            w * gx, w * gy)
+
+
+@pair_term
+def momentum_wall(a, b, k, args):
+    """The pressure term alone: wall particles carry no transport correction."""
+    kern, x, y, period, props, rho, pr, pavg, _, wall_own, wprm, _ = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    ra = rho[a]
+    rb = rho[b] if wall_own else ra
+    va, vb = props.m[a] / ra, props.m[b] / rb
+    w = va * va + vb * vb
+    pab = (rb * pr[a] + ra * (pr[b] if wall_own else pr[a])) / (ra + rb) - pavg[a]
+    c = -w * pab
+    fx, fy = wall_term(props, b, rx, ry, c * gx, c * gy, wprm)
+    ux, uy = wall_term(props, b, rx, ry, w * gx, w * gy, wprm)
+    return fx, fy, 0.0, 0.0, ux, uy
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -144,35 +122,41 @@ def edac_pressure_pass(kern, rows, x, y, period, props, rho, pr, vx, vy, nf, coe
     ``coef`` = (c^2, nu_e, eps). A wall particle's velocity is its wall's; its pressure is its
     own (extrapolated from the fluid, :func:`wall_pressure_pass`) or the mirror p_a.
     """
-    table, counts, first = rows
-    m = props.m
     c2, nu_e, eps = coef
     for a in nb.prange(nf):
-        ra = rho[a]
-        va = m[a] / ra
-        s = 0.0
-        d = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            rb = rho[b]
-            vb = m[b] / rb
-            s += vb * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy)
-            eta = 2.0 * ra * rb / (ra + rb)
-            d += ((va * va + vb * vb) * eta * (pr[a] - pr[b]) * (rx * gx + ry * gy)
-                  / (rx * rx + ry * ry + eps))
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
-            px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
-            rb = rho[b] if wall_own else ra
-            vb = m[b] / rb
-            s += vb * ((vx[a] - vx[b]) * px + (vy[a] - vy[b]) * py)
-            eta = 2.0 * ra * rb / (ra + rb)
-            pw = pr[b] if wall_own else pr[a]
-            d += ((va * va + vb * vb) * eta * (pr[a] - pw) * (rx * px + ry * py)
-                  / (rx * rx + ry * ry + eps))
-        dp[a] = ra * c2 * s + nu_e * d / m[a]
+        s, d = gather(edac_fluid, edac_wall, (0.0, 0.0), a, rows,
+                      (kern, x, y, period, props, rho, pr, vx, vy, eps, wall_own, wprm))
+        dp[a] = rho[a] * c2 * s + nu_e * d / props.m[a]
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def edac_pair(a, b, rx, ry, gx, gy, rb, pb, args):
+    """The divergence and the pressure-diffusion terms of (a, b), with b's density and
+    pressure as given (a wall particle's own or the mirror's)."""
+    _, _, _, _, props, rho, pr, vx, vy, eps, _, _ = args
+    ra = rho[a]
+    va, vb = props.m[a] / ra, props.m[b] / rb
+    eta = 2.0 * ra * rb / (ra + rb)
+    return (vb * ((vx[a] - vx[b]) * gx + (vy[a] - vy[b]) * gy),
+            (va * va + vb * vb) * eta * (pr[a] - pb) * (rx * gx + ry * gy)
+            / (rx * rx + ry * ry + eps))
+
+
+@pair_term
+def edac_fluid(a, b, k, args):
+    kern, x, y, period, _, rho, pr, _, _, _, _, _ = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    return edac_pair(a, b, rx, ry, gx, gy, rho[b], pr[b], args)
+
+
+@pair_term
+def edac_wall(a, b, k, args):
+    """A wall particle's velocity is its wall's; its gradient goes through ``project``."""
+    kern, x, y, period, props, rho, pr, _, _, _, wall_own, wprm = args
+    rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
+    px, py = wall_term(props, b, rx, ry, gx, gy, wprm)
+    return edac_pair(a, b, rx, ry, px, py, rho[b] if wall_own else rho[a],
+                     pr[b] if wall_own else pr[a], args)
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
@@ -191,43 +175,56 @@ def wall_pressure_pass(kern, rows, x, y, period, rho, vel, nrm, pr, nf, n, out):
     flat wall without a body force, Shepard's zero gradient. 0 without fluid in the support.
     ``vel`` = (vx, vy, gx, gy), g of the fluid only; ``nrm`` = (nx, ny, curv); ``out`` may be
     ``pr`` itself: walls read fluid values only."""
-    table, first = rows.table, rows.first
+    for w in nb.prange(nf, n):
+        sw, sp = gather_fluid(wall_pressure_term, (0.0, 0.0), w, rows,
+                              (kern, x, y, period, rho, vel, nrm, pr))
+        out[w] = sp / sw if sw > 0.0 else 0.0
+
+
+@pair_term
+def wall_pressure_term(w, b, k, args):
+    """(W_wb, W_wb (p_b + rho_b (g_b - a_b) . r_wb)) for a fluid particle b of w's row."""
+    kern, x, y, period, rho, vel, nrm, pr = args
     vx, vy, gx, gy = vel
     nx, ny, curv = nrm
-    for w in nb.prange(nf, n):
-        sw = 0.0
-        sp = 0.0
-        for k in range(first[w]):
-            b = table[w, k]
-            rx, ry = displacement(x[w], y[w], x[b], y[b], period)
-            ww = pair_w(kern, w, b, rx, ry)
-            # the normal n_f at b's foot point and the curvature kappa_f of the wall's parallel
-            # curve through b (1 / R_f on a circle): as wall_normal, whose |n_w - kappa d| is
-            # R_f / R_w there
-            ux = nx[w] + curv[w] * rx
-            uy = ny[w] + curv[w] * ry
-            sn = 1.0 / np.sqrt(ux * ux + uy * uy)
-            fx, fy = ux * sn, uy * sn
-            vn = vx[b] * fx + vy[b] * fy
-            kv = curv[w] * sn * (vx[b] * vx[b] + vy[b] * vy[b] - vn * vn)  # a_f = kv n_f
-            sw += ww
-            sp += ww * (pr[b] + rho[b] * ((gx[b] - kv * fx) * rx + (gy[b] - kv * fy) * ry))
-        out[w] = sp / sw if sw > 0.0 else 0.0
+    rx, ry = displacement(x[w], y[w], x[b], y[b], period)
+    ww = pair_w(kern, w, b, rx, ry)
+    # the normal n_f at b's foot point and the curvature kappa_f of the wall's parallel curve
+    # through b (1 / R_f on a circle): as wall_normal, whose |n_w - kappa d| is R_f / R_w there
+    ux = nx[w] + curv[w] * rx
+    uy = ny[w] + curv[w] * ry
+    sn = 1.0 / np.sqrt(ux * ux + uy * uy)
+    fx, fy = ux * sn, uy * sn
+    vn = vx[b] * fx + vy[b] * fy
+    kv = curv[w] * sn * (vx[b] * vx[b] + vy[b] * vy[b] - vn * vn)  # a_f = kv n_f
+    return ww, ww * (pr[b] + rho[b] * ((gx[b] - kv * fx) * rx + (gy[b] - kv * fy) * ry))
 
 
 @nb.njit(cache=True, parallel=True, fastmath=FAST)
 def average_pressure_pass(kern, rows, x, y, period, pr, nf, wall_own, out):
     """Each fluid particle's mean pressure over itself and the neighbours inside its kernel's
     support (W_ab > 0; the table also lists the skin's), walls as their own or the mirror p_a."""
-    table, counts, first = rows
     for a in nb.prange(nf):
-        s = pr[a]
-        c = 1.0
-        for k in range(counts[a]):
-            b = table[a, k]
-            rx, ry = displacement(x[a], y[a], x[b], y[b], period)
-            inside = pair_w(kern, a, b, rx, ry) > 0.0
-            pb = pr[b] if (b < nf) or wall_own else pr[a]
-            s += pb if inside else 0.0
-            c += 1.0 if inside else 0.0
+        s, c = gather(inside_fluid, inside_wall, (pr[a], 1.0), a, rows,
+                      (kern, x, y, period, pr, wall_own))
         out[a] = s / c
+
+
+@nb.njit(cache=True, inline="always", fastmath=FAST)
+def inside(a, b, pb, args):
+    """(p_b, 1) for a neighbour inside a's support, else (0, 0)."""
+    kern, x, y, period, _, _ = args
+    rx, ry = displacement(x[a], y[a], x[b], y[b], period)
+    w = pair_w(kern, a, b, rx, ry) > 0.0
+    return pb if w else 0.0, 1.0 if w else 0.0
+
+
+@pair_term
+def inside_fluid(a, b, k, args):
+    return inside(a, b, args[4][b], args)
+
+
+@pair_term
+def inside_wall(a, b, k, args):
+    pr, wall_own = args[4], args[5]
+    return inside(a, b, pr[b] if wall_own else pr[a], args)

@@ -55,28 +55,27 @@ def viscosity_pass(kern, rows, x, y, period, props, vx, vy, rho, nf, wall_own, v
     own (``wall_own``) or the mirror rho_a; slip walls exchange no tangential momentum, so
     their particles add nothing.
     """
-    table, counts, first = rows
-    m, kind, noslip = props.m, props.kind, props.noslip
     for a in nb.prange(nf):
-        sx = 0.0
-        sy = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            tx, ty = viscous_pair(kern, a, b, rho[b], x, y, period, vx, vy, m, rho, vprm)
-            sx += tx
-            sy += ty
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
-            # a slip wall's particle (rho_b < 0) adds nothing: a select, so the loop vectorises
-            skip = rho_b < 0.0
-            rho_b = rho[b] if wall_own else rho_b
-            tx, ty = viscous_pair(kern, a, b, rho[a] if skip else rho_b, x, y, period, vx, vy,
-                                  m, rho, vprm)
-            sx += 0.0 if skip else tx
-            sy += 0.0 if skip else ty
-        ax[a] = sx
-        ay[a] = sy
+        ax[a], ay[a] = gather(viscous_fluid, viscous_wall, (0.0, 0.0), a, rows,
+                              (kern, x, y, period, props, vx, vy, rho, wall_own, vprm))
+
+
+@pair_term
+def viscous_fluid(a, b, k, args):
+    kern, x, y, period, props, vx, vy, rho, _, vprm = args
+    return viscous_pair(kern, a, b, rho[b], x, y, period, vx, vy, props.m, rho, vprm)
+
+
+@pair_term
+def viscous_wall(a, b, k, args):
+    kern, x, y, period, props, vx, vy, rho, wall_own, vprm = args
+    rho_b = velocity_partner_rho(a, b, rho, props.kind, props.noslip)
+    # a slip wall's particle (rho_b < 0) adds nothing: a select, so the loop vectorises
+    skip = rho_b < 0.0
+    rho_b = rho[b] if wall_own else rho_b
+    tx, ty = viscous_pair(kern, a, b, rho[a] if skip else rho_b, x, y, period, vx, vy, props.m,
+                          rho, vprm)
+    return 0.0 if skip else tx, 0.0 if skip else ty
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
@@ -100,19 +99,24 @@ def moment_pass(kern, rows, x, y, period, props, rho, nf, wall_own, vprm, sx, sy
     wall particle carries the quadratic at its own position (the operator's own moment, not
     what a ghost extrapolation gives it), a slip wall's adds nothing.
     """
-    table, counts, first = rows
-    m, kind, noslip = props.m, props.kind, props.noslip
     for a in nb.prange(nf):
-        s = 0.0
-        for k in range(first[a]):
-            b = table[a, k]
-            s += moment_pair(kern, a, b, rho[b], x, y, period, m, rho, sx, sy, ex, ey, vprm)
-        for k in range(first[a], counts[a]):
-            b = table[a, k]
-            rho_b = velocity_partner_rho(a, b, rho, kind, noslip)
-            skip = rho_b < 0.0
-            rho_b = rho[b] if wall_own else rho_b
-            t = moment_pair(kern, a, b, rho[a] if skip else rho_b, x, y, period, m, rho, sx, sy,
-                            ex, ey, vprm)
-            s += 0.0 if skip else t
+        s = gather(moment_fluid, moment_wall, (0.0,), a, rows,
+                   (kern, x, y, period, props, rho, wall_own, vprm, sx, sy, ex, ey))[0]
         out[a] = s / vprm[0]
+
+
+@pair_term
+def moment_fluid(a, b, k, args):
+    kern, x, y, period, props, rho, _, vprm, sx, sy, ex, ey = args
+    return (moment_pair(kern, a, b, rho[b], x, y, period, props.m, rho, sx, sy, ex, ey, vprm),)
+
+
+@pair_term
+def moment_wall(a, b, k, args):
+    kern, x, y, period, props, rho, wall_own, vprm, sx, sy, ex, ey = args
+    rho_b = velocity_partner_rho(a, b, rho, props.kind, props.noslip)
+    skip = rho_b < 0.0
+    rho_b = rho[b] if wall_own else rho_b
+    t = moment_pair(kern, a, b, rho[a] if skip else rho_b, x, y, period, props.m, rho, sx, sy,
+                    ex, ey, vprm)
+    return (0.0 if skip else t,)

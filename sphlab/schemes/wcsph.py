@@ -198,30 +198,24 @@ class WCSPH(KickDriftKick, Scheme):
 
     def _summation(self, st, x, y) -> None:
         st.neighbors_at(x, y)
-        st.passes.density_pass(st.kernel.shape(0.0), st.kern, st.nl.rows, x, y, st.period,
-                               st.p.m, len(st.p), st.p.rho)
+        st.engine.summation_density(x, y)
 
     def _forces(self, st, at_rest: bool) -> None:
         """a(x, rho, v) at the current state into work ax, ay (summation density first)."""
-        prm, p, k, w, nf = self.params, st.p, st.kernel, self._work, st.nf
-        st.neighbors_at(p.x, p.y)
-        st.orientation.update(st)
-        st.update_tensor()
+        prm, p, w, nf = self.params, st.p, self._work, st.nf
+        self.begin_forces(st)
         own = st.wall_model.own_density
         if prm.density == "summation" or at_rest:
             self._summation(st, p.x, p.y)
         elif own:  # the walls' own density is their summation density, also with continuity
-            st.passes.density_range(k.shape(0.0), st.kern, st.nl.rows, p.x, p.y, st.period,
-                                    p.m, nf, len(p), p.rho)
+            st.engine.wall_density()
         c2 = self.c * self.c
         EOS[prm.eos](p.rho, self.rho0, c2, prm.gamma, prm.background * self.rho0 * c2,
                      len(p) if own else nf, w["pt"])
-        st.passes.pressure_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, w["pt"], nf,
-                                1.0, own, st.wall_prm, w["ax"], w["ay"])
+        st.engine.pressure_force(p.x, p.y, w["pt"], 1.0, w["ax"], w["ay"])
         if st.viscosity.active and not at_rest:
             vx, vy = st.wall_model.viscous_velocities(st)
-            st.passes.viscosity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, vx, vy,
-                                     p.rho, nf, own, st.visc_prm, w["vax"], w["vay"])
+            st.engine.viscous_acceleration(vx, vy, w["vax"], w["vay"])
             w["ax"] += w["vax"]
             w["ay"] += w["vay"]
         self._check_force_bound(st)
@@ -236,9 +230,7 @@ class WCSPH(KickDriftKick, Scheme):
         st.hold_walls(xs, ys)
         st.neighbors_at(xs, ys)
         h = self.h_mean
-        st.passes.continuity_pass(st.kern, st.nl.rows, xs, ys, st.period, st.props, p.vx, p.vy,
-                                  p.rho, nf, prm.delta * h * self.c, DELTA_ETA2 * h * h,
-                                  st.wall_prm, w["drho"])
+        st.engine.continuity_rate(xs, ys, prm.delta * h * self.c, DELTA_ETA2 * h * h, w["drho"])
         p.rho[:nf] += dt * w["drho"]
 
     def step(self, st, at_rest: bool = False) -> None:

@@ -66,6 +66,5 @@ class WallModel(Plugin):
         gvx, gvy = st.ghost_vx, st.ghost_vy
         gvx[: st.nf] = p.vx[: st.nf]
         gvy[: st.nf] = p.vy[: st.nf]
-        st.passes.ghost_velocity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, p.vx, p.vy,
-                                      st.nf, len(p), gvx, gvy)
+        st.engine.ghost_velocities(gvx, gvy)
         return gvx, gvy
