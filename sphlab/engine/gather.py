@@ -38,13 +38,19 @@ from numba.extending import overload
 FAST = {"reassoc"}
 
 
-def pair_term(fn):
+def pair_term(fn=None, *, inline: bool = False):
     """A pair term's compilation: cached, the loops' fastmath flags, and numpy's error model (a
     division by zero gives inf or nan, as in the body of a ``prange`` loop, where numba uses it
     too; python's model would add a test and a raise to every division, which kept a loop
     holding one from vectorising). Compiled once and inlined by LLVM into the loops, like the
-    prelude's pair functions (docs/decisions.md)."""
-    return nb.njit(cache=True, fastmath=FAST, error_model="numpy")(fn)
+    prelude's pair functions; with ``inline`` numba inlines it instead (``@pair_term(inline=
+    True)``), which a few loops measured faster with (docs/decisions.md)."""
+    options = dict(cache=True, fastmath=FAST, error_model="numpy")
+    if inline:
+        options["inline"] = "always"
+    if fn is None:
+        return nb.njit(**options)
+    return nb.njit(**options)(fn)
 
 
 def accumulate(acc, t):

@@ -74,7 +74,7 @@ def momentum_pass(kern, rows, x, y, period, props, rho, pr, pavg, vel, nf, wall_
         by[a] = -pb * cy / m[a]
 
 
-@pair_term
+@pair_term(inline=True)
 def momentum_fluid(a, b, k, args):
     kern, x, y, period, props, rho, pr, pavg, vel, _, _, conservative = args
     vx, vy, tvx, tvy = vel
@@ -93,7 +93,7 @@ def momentum_fluid(a, b, k, args):
             w * gx, w * gy)
 
 
-@pair_term
+@pair_term(inline=True)
 def momentum_wall(a, b, k, args):
     """The pressure term alone: wall particles carry no transport correction."""
     kern, x, y, period, props, rho, pr, pavg, _, wall_own, wprm, _ = args
@@ -142,14 +142,14 @@ def edac_pair(a, b, rx, ry, gx, gy, rb, pb, args):
             / (rx * rx + ry * ry + eps))
 
 
-@pair_term
+@pair_term(inline=True)
 def edac_fluid(a, b, k, args):
     kern, x, y, period, _, rho, pr, _, _, _, _, _ = args
     rx, ry, gx, gy = pair_geometry(kern, a, b, x, y, period)
     return edac_pair(a, b, rx, ry, gx, gy, rho[b], pr[b], args)
 
 
-@pair_term
+@pair_term(inline=True)
 def edac_wall(a, b, k, args):
     """A wall particle's velocity is its wall's; its gradient goes through ``project``."""
     kern, x, y, period, props, rho, pr, _, _, _, wall_own, wprm = args
@@ -219,12 +219,12 @@ def inside(a, b, pb, args):
     return pb if w else 0.0, 1.0 if w else 0.0
 
 
-@pair_term
+@pair_term(inline=True)
 def inside_fluid(a, b, k, args):
     return inside(a, b, args[4][b], args)
 
 
-@pair_term
+@pair_term(inline=True)
 def inside_wall(a, b, k, args):
     pr, wall_own = args[4], args[5]
     return inside(a, b, pr[b] if wall_own else pr[a], args)
