@@ -7,8 +7,9 @@ template file (sphlab's own: sphlab/schemes/passes.py and viscous_passes.py) who
 functions are globals bound in one marked block, and this module writes, per combination of the
 plugin functions a template's code reads, a copy of the template with that block binding them
 and, after it, the pair geometry all templates share
-(sphlab/schemes/prelude.py: ``FAST``, ``pair_w``, ``pair_geometry``, ``wall_term``), imports
-it, and lets numba cache it like any module. A plugin's
+(sphlab/schemes/prelude.py: ``pair_w``, ``pair_geometry``, ``wall_term``, and the engine's
+``FAST``, ``gather``, ``gather_fluid``, ``gather_row``, ``pair_term``), imports it, and lets
+numba cache it like any module. A plugin's
 numbers are not part of the binding: they reach its functions as a (named) tuple of floats at
 call time (:meth:`sphlab.registry.Plugin.compiled_params`), so one copy serves every value.
 

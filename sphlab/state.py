@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .engine.engine import Engine
 from .kernels.tensor import fill_tensor, fill_tensor_each
 from .loop_inputs import Kern, Props
 from .neighbors import NeighborList
@@ -19,7 +20,6 @@ from .particles import Particles
 from .registry import compiled_floats
 from .schemes import Scheme
 from .space import Domain
-from .engine.engine import Engine
 from .specialize import engine_passes
 
 
@@ -85,7 +85,8 @@ class State:
         self.wall_curv = self.p.curv if foot else np.zeros(n)
         # the engine's compiled loops with this run's kernel, wall model and viscosity bound in
         self.passes = engine_passes(self.kernel, self.wall_model, self.viscosity)
-        self.engine = Engine(self)  # the passes named after the physics, the state's geometry bound
+        # the same passes by the physics' names, so that a step need not spell out the geometry
+        self.engine = Engine(self)
         self.nl = NeighborList(self.kernel.radius, self.skin, n_first=self.nf)
         self.nl.allocate(self.p.x, self.p.y, self.origin, self.period)
         self.update_tensor(force=True)

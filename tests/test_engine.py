@@ -50,12 +50,18 @@ def test_pressure_force_matches_the_pair_sum_and_keeps_linear_momentum(state):
     assert abs(np.dot(p.m, ay)) < 1e-12 * scale * p.m.sum()
 
 
-def test_continuity_rate_is_the_velocity_divergence_sum(state):
+@pytest.mark.parametrize("dhc", [0.0, 0.7])
+def test_continuity_rate_is_the_divergence_sum_plus_delta_sph_diffusion(state, dhc):
     st, p, nf = state, state.p, state.nf
     st.engine.summation_density(p.x, p.y)
     out = np.zeros(nf)
-    st.engine.continuity_rate(p.x, p.y, 0.0, 0.01, out)
-    _, _, gx, gy = m4_grad_brute(p.x, p.y, L)
+    st.engine.continuity_rate(p.x, p.y, dhc, 0.01, out)
+    rx, ry, gx, gy = m4_grad_brute(p.x, p.y, L)
     dvx, dvy = p.vx[:, None] - p.vx[None, :], p.vy[:, None] - p.vy[None, :]
-    ref = np.sum(p.m[None, :] * (dvx * gx + dvy * gy), axis=1)
+    rho = p.rho
+    div = np.sum(p.m[None, :] * (dvx * gx + dvy * gy), axis=1)
+    diff = np.sum((p.m / rho)[None, :] * 2 * (rho[:, None] - rho[None, :]) * (rx * gx + ry * gy)
+                  / (rx * rx + ry * ry + 0.01), axis=1)
+    ref = div + dhc * diff
     assert np.max(np.abs(out - ref)) < 1e-12 * np.max(np.abs(ref))
+    assert dhc == 0.0 or np.max(np.abs(diff)) > 1e-3 * np.max(np.abs(div))  # it is seen

@@ -8,7 +8,7 @@ import numba as nb
 import numpy as np
 import pytest
 
-from sphlab.engine.gather import gather, gather_fluid, gather_row
+from sphlab.engine.gather import gather, gather_fluid, gather_row, pair_term
 from sphlab.loop_inputs import Rows
 
 
@@ -19,10 +19,45 @@ def _tagged(a, b, k, args):
     return float(b), float(k), x[b] * (k + 1.0)
 
 
-@nb.njit
-def _walls(a, b, k, args):
+@pair_term
+def _walls(a, b, k, args):  # compiled as the engine's terms are
     x, = args
     return -float(b), 1000.0 * k, x[a]
+
+
+@pair_term(inline=True)
+def _one(a, b, k, args):
+    return (args[0][b],)
+
+
+@pair_term
+def _six(a, b, k, args):
+    return 1.0, float(b), float(k), args[0][b], -1.0, 0.5
+
+
+@nb.njit
+def _lengths(rows, x, n):
+    out = np.empty((n, 7))
+    for a in range(n):
+        out[a, 0] = gather_row(_one, (0.0,), a, rows, (x,))[0]
+        out[a, 1:] = np.array(gather_row(_six, (0.0, 0.0, 0.0, 0.0, 0.0, 0.0), a, rows, (x,)))
+    return out
+
+
+def test_accumulators_of_one_and_six_values_sum_every_pair():
+    rng = np.random.default_rng(4)
+    n = 30
+    rows, x = _rows(n, rng), rng.standard_normal(n)
+    got = _lengths(rows, x, n)
+    for a in range(n):
+        c, row = rows.counts[a], rows.table[a]
+        one = 0.0
+        six = [0.0] * 6
+        for k in range(c):
+            one += x[row[k]]
+            six = [u + v for u, v in zip(six, (1.0, float(row[k]), float(k), x[row[k]], -1.0,
+                                               0.5))]
+        assert got[a].tolist() == [one, *six]
 
 
 @nb.njit

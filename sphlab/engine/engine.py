@@ -1,7 +1,7 @@
 """The engine's passes named after the physics they compute, with the run's geometry bound.
 
 A scheme's step reads ``st.engine.pressure_force(xs, ys, pt, C, dvx, dvy)`` where it would spell
-out the compiled pass with its fourteen arguments (the kernel geometry, the neighbour rows, the
+out the compiled pass with its thirteen arguments (the kernel geometry, the neighbour rows, the
 period, the particle constants, the wall model's and the viscosity operator's numbers): those
 are the state's, at the time of the call (the rows after the last rebuild, the tensors after the
 last orientation update). Outputs are the caller's arrays, written in place. The compiled

@@ -10,9 +10,9 @@ then holds the terms, which read like the paper, and not the loop. A term is a c
 summed element by element into the accumulator the pass starts from (``acc``: say (0.0, 0.0)
 for a force, (m_a W_aa,) for a density). ``args`` is one tuple of whatever the terms read
 (positions, the kernel geometry, a wall model's numbers); a term computes the pair geometry it
-needs from it, so a pass whose terms share a loop computes it once per pair (edac's momentum
-and background pressure). A term can read ``k`` for values stored per pair (the corrector's
-stored gradients).
+needs from it, so a pass whose terms share a loop computes it once per pair (the transport
+schemes' momentum and background pressure). A term can read ``k`` for values stored per
+pair (the corrector's stored gradients).
 
 The terms reach the loop as arguments, and numba inlines the loop into the pass that calls it
 (``inline="always"``), so that in the pass each term is a call of a global function, compiled
@@ -71,9 +71,12 @@ _ADD = {  # the implementation per length, the loop unrolled for numba
 @overload(accumulate, inline="always", jit_options={"fastmath": FAST})
 def _accumulate(acc, t):
     n = len(acc)
-    if len(t) != n or n not in _ADD:
+    if len(t) != n:
         raise nb.core.errors.TypingError(
-            f"a pair term returned {len(t)} values for an accumulator of {n} (1 to 4, or 6)")
+            f"a pair term returned {len(t)} values for an accumulator of {n}")
+    if n not in _ADD:
+        raise nb.core.errors.TypingError(
+            f"an accumulator of {n} values: the engine adds 1 to 4, or 6")
     return _ADD[n]
 
 

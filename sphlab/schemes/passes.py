@@ -37,7 +37,7 @@ fluid-wall pair term is the wall model's ``wall_density`` (``wall_own``): its ow
 density (the paper's Eq. 4 read literally), or the fluid particle's (a mirror, rho_b := rho_a).
 The fluid particles are p[:nf]; the neighbour table lists each row's fluid neighbours first
 (``first`` of them, ``NeighborList(n_first=nf)``), so a pass sums its fluid and its wall
-neighbours in two loops and never tests a neighbour's kind.
+neighbours through two pair terms (the engine's ``gather``) and never tests a neighbour's kind.
 """
 
 from __future__ import annotations
@@ -54,7 +54,8 @@ if __name__ == "sphlab.schemes.passes":
 
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
 # --- end of plugin bindings
-# (then sphlab/schemes/prelude.py: FAST, pair_w, pair_geometry, wall_term)
+# (then sphlab/schemes/prelude.py: FAST, pair_w, pair_geometry, wall_term, and the engine's
+# gather, gather_fluid, gather_row, pair_term)
 
 
 @nb.njit(cache=True, fastmath=FAST)
@@ -191,8 +192,8 @@ def couple_pass(kern, rows, xs, ys, period, m, nf, tau, lever, vx, vy):
     A particle without fluid neighbours (lever 0) gives nothing; its torque stays."""
     for a in nb.prange(nf):
         ta = tau[a] / lever[a] if lever[a] > 0.0 else 0.0
-        sx, sy = gather_fluid(couple_term, (0.0, 0.0), a, rows, (kern, xs, ys, period, tau, lever,
-                                                                 ta))
+        sx, sy = gather_fluid(couple_term, (0.0, 0.0), a, rows,
+                              (kern, xs, ys, period, tau, lever, ta))
         vx[a] += sx / m[a]
         vy[a] += sy / m[a]
 

@@ -2,10 +2,11 @@
 into each specialised copy, right after its plugin bindings, and never imported itself.
 
 A template (sphlab's ``passes.py``, ``transport_loops.py``, ``isph_loops.py``, or another
-package's) then finds, beside the bound plugin functions, ``FAST`` (the loops' fastmath flags),
-``pair_w`` (the symmetrised W_ab), ``pair_geometry`` (r_ab under the minimum image and the
-symmetrised grad_a W_ab, antisymmetric in a, b) and ``wall_term`` (a fluid-wall pair term
-through the wall model's ``project``), written once here.
+package's) then finds, beside the bound plugin functions, ``pair_w`` (the symmetrised W_ab),
+``pair_geometry`` (r_ab under the minimum image and the symmetrised grad_a W_ab, antisymmetric
+in a, b) and ``wall_term`` (a fluid-wall pair term through the wall model's ``project``),
+written once here, and the engine's ``FAST`` (the loops' fastmath flags), ``gather``,
+``gather_fluid``, ``gather_row`` and ``pair_term`` (:mod:`sphlab.engine.gather`).
 """
 
 if __name__ == "sphlab.schemes.prelude":

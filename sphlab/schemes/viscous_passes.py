@@ -20,7 +20,8 @@ if __name__ == "sphlab.schemes.viscous_passes":
 
 # --- plugin bindings: sphlab.specialize writes a copy of this module with these lines replaced
 # --- end of plugin bindings
-# (then sphlab/schemes/prelude.py: FAST, pair_w, pair_geometry, wall_term)
+# (then sphlab/schemes/prelude.py: FAST, pair_w, pair_geometry, wall_term, and the engine's
+# gather, gather_fluid, gather_row, pair_term)
 
 
 @nb.njit(cache=True, inline="always", fastmath=FAST)
