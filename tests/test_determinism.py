@@ -3,7 +3,8 @@
 Compared exactly (no tolerance): metrics.json without its timing keys, profiles.csv,
 timeseries.csv and the particle snapshot. Two configs: the circular M4 kernel, and the
 elliptic kernel with the mean-flow orientation, whose per-particle tensors and neighbourhood
-averages add parallel loops of their own. docs/determinism.md says what more threads change.
+averages add parallel loops of their own. docs/determinism.md says what more threads change;
+tests/test_timing.py compares a cold and a warm compile cache.
 """
 
 from __future__ import annotations
@@ -114,29 +115,3 @@ def test_two_threads_give_the_same_bits(config, tmp_path):
     finally:
         numba.set_num_threads(before)
     assert_identical(one, two)
-
-
-@pytest.fixture
-def elliptic_config(tmp_path) -> Path:
-    path = tmp_path / "elliptic-mean_flow.yaml"
-    path.write_text(yaml.safe_dump({**BASE, **CASES["elliptic-mean_flow"]}, sort_keys=False))
-    return path
-
-
-def test_a_cold_and_a_warm_compile_cache_give_the_same_bits(elliptic_config, tmp_path):
-    """The first run after a change compiles the loops; later runs load them from the disk
-    cache. Both must compute the same bits (numba 0.68 fused multiply-adds differently in a
-    freshly compiled parallel loop than in the cached one, until "contract" left FAST). The M4
-    engine's cold and warm runs are compared in tests/test_timing.py, which needs them too."""
-    config = elliptic_config
-    caches = {"NUMBA_CACHE_DIR": str(tmp_path / "numba"), "SPHLAB_CACHE_DIR": str(tmp_path / "sphlab")}
-    env = {**os.environ, **caches}
-    runs = []
-    for name in ("cold", "warm"):
-        proc = subprocess.run([sys.executable, "-m", "sphlab.cli", "run", str(config), "--out",
-                               str(tmp_path / name), "--no-progress"], capture_output=True,
-                              text=True, env=env, timeout=600)
-        assert proc.returncode == 0, proc.stderr
-        runs.append(outputs(tmp_path / name))
-    assert any((tmp_path / "numba").rglob("*.nbi")), "the first run wrote no cache"
-    assert_identical(*runs)

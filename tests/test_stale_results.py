@@ -31,29 +31,31 @@ TINY = ["scene.length=6", "scene.height=8", "scheme.iterations=1", "scheme.relax
 
 @pytest.fixture
 def copied_plugin(tmp_path):
-    """examples/sphlab-wendland copied as another distribution, ``wendcopy`` (plugin
-    ``wendcopy_c2``), importable through PYTHONPATH with its own dist-info: what pip would
-    install, without touching this environment."""
+    """examples/sphlab-plate's scene copied as another distribution, ``platecopy`` (plugin
+    ``platecopy_plate``), importable through PYTHONPATH with its own dist-info: what pip would
+    install, without touching this environment. A scene, not a kernel: its runs bind sphlab's
+    own compiled loops (a copied kernel would compile a whole engine for this test alone), and
+    a run id follows a scene's code as it follows any plugin's."""
     src = tmp_path / "site"
-    pkg = src / "wendcopy"
-    shutil.copytree(ROOT / "examples/sphlab-wendland/src/sphlab_wendland", pkg,
+    pkg = src / "platecopy"
+    shutil.copytree(ROOT / "examples/sphlab-plate/src/sphlab_plate", pkg,
                     ignore=shutil.ignore_patterns("__pycache__"))
     for f in pkg.glob("*.py"):
-        f.write_text(f.read_text().replace('"wendland_c2"', '"wendcopy_c2"'))
-    info = src / "wendcopy-0.1.0.dist-info"
+        f.write_text(f.read_text().replace('"stopped_plate"', '"platecopy_plate"'))
+    info = src / "platecopy-0.1.0.dist-info"
     info.mkdir()
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: wendcopy\nVersion: 0.1.0\n")
-    (info / "entry_points.txt").write_text("[sphlab.kernels]\nwendcopy_c2 = wendcopy:WendlandC2Kernel\n")
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: platecopy\nVersion: 0.1.0\n")
+    (info / "entry_points.txt").write_text("[sphlab.scenes]\nplatecopy_plate = platecopy:StoppedPlate\n")
     return src
 
 
-def _study(tmp_path: Path, kernel: str) -> Path:
-    path = tmp_path / f"s_{kernel}.yaml"
+def _study(tmp_path: Path, scene: str) -> Path:
+    path = tmp_path / f"s_{scene}.yaml"
     path.write_text(textwrap.dedent(f"""
-        name: s_{kernel}
+        name: s_{scene}
         base: {ROOT}/configs/rayleigh.yaml
         figures: {{}}
-        set: {{kernel.name: {kernel}, scene.length: 6, scene.height: 8, scheme.iterations: 1,
+        set: {{scene.name: {scene}, scene.length: 6, scene.height: 8, scheme.iterations: 1,
                scheme.relax_steps: 2, run.t_end: 0.5, run.snapshots: 0, run.figures: false}}
     """))
     return path
@@ -81,22 +83,22 @@ def _dry_run(study: Path, out: Path, site: Path) -> tuple[int, int]:
 
 
 def test_editing_a_plugins_source_reruns_only_the_runs_that_use_it(tmp_path, copied_plugin):
-    ours, other = _study(tmp_path, "wendcopy_c2"), _study(tmp_path, "m4")
+    ours, other = _study(tmp_path, "platecopy_plate"), _study(tmp_path, "rayleigh")
     a, b = tmp_path / "a", tmp_path / "b"
     assert _run_study(ours, a, copied_plugin) == (0, 1)
     assert _run_study(other, b, copied_plugin) == (0, 1)
     assert _run_study(ours, a, copied_plugin) == (1, 0)  # nothing changed: reused
     first = sorted(p.name for p in (a / "runs").iterdir())
 
-    kernel = copied_plugin / "wendcopy" / "kernel.py"
-    kernel.write_text(kernel.read_text() + "\n# an edit: the code is not the code that ran\n")
+    scene = copied_plugin / "platecopy" / "scene.py"
+    scene.write_text(scene.read_text() + "\n# an edit: the code is not the code that ran\n")
     assert _dry_run(ours, a, copied_plugin) == (0, 1)
-    assert _dry_run(other, b, copied_plugin) == (1, 0)  # m4 is sphlab's: its run stays
+    assert _dry_run(other, b, copied_plugin) == (1, 0)  # rayleigh is sphlab's: its run stays
     assert sorted(p.name for p in (a / "runs").iterdir()) == first
 
-    kernel.write_text(kernel.read_text().replace("\n# an edit: the code is not the code that ran\n", ""))
+    scene.write_text(scene.read_text().replace("\n# an edit: the code is not the code that ran\n", ""))
     assert _dry_run(ours, a, copied_plugin) == (1, 0)  # the edit undone: the old run again
-    meta = copied_plugin / "wendcopy-0.1.0.dist-info" / "METADATA"
+    meta = copied_plugin / "platecopy-0.1.0.dist-info" / "METADATA"
     meta.write_text(meta.read_text().replace("Version: 0.1.0", "Version: 0.1.1"))
     assert _dry_run(ours, a, copied_plugin) == (0, 1)  # a new version: a new run
 

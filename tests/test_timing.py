@@ -1,8 +1,10 @@
 """The cost axis without compilation: a run's loop time is the same whether its compiled code
 came from a cold or a warm cache, a function first compiled late in the loop is compile time,
 and every part of the wall time is accounted for. The cold and the warm run also compute the
-same bits (the M4 case of tests/test_determinism.py's cold/warm comparison: one cold compile of
-the whole engine serves both checks)."""
+same bits (docs/determinism.md): one cold compile serves both checks, the suite's only compile
+of a whole engine into empty caches. It is the elliptic kernel with the mean-flow orientation,
+whose per-particle tensors and neighbourhood averages add parallel loops of their own to the
+circular kernel's."""
 
 from __future__ import annotations
 
@@ -30,6 +32,10 @@ CONFIG = {
     "run": {"t_end": 200.0, "sample_every": 10.0, "snapshots": 0, "figures": False,
             "monitor": {"max_noise": 0.2}},
 }
+# f = 0.3: at the paper's 0.6 this tiny channel turns noisy within a few steps
+ELLIPTIC = {**CONFIG, "kernel": {"name": "elliptic", "f": 0.3},
+            "viscosity": {"name": "transformed", "nu": 0.15}, "orientation": {"name": "mean_flow"},
+            "run": {**CONFIG["run"], "snapshots": 1}}
 
 
 def _bits(out: Path) -> dict:
@@ -37,8 +43,12 @@ def _bits(out: Path) -> dict:
     from sphlab.run import MACHINE_KEYS
 
     metrics = json.loads((out / "metrics.json").read_text())
+    (snap,) = sorted((out / "snapshots").glob("*.npz"))
+    with np.load(snap) as z:
+        arrays = {k: z[k].tobytes() for k in z.files}
     return {"metrics": {k: v for k, v in metrics.items() if k not in {*MACHINE_KEYS, "command"}},
-            **{f: (out / f).read_bytes() for f in ("profiles.csv", "timeseries.csv")}}
+            **{f: (out / f).read_bytes() for f in ("profiles.csv", "timeseries.csv")},
+            "snapshot": arrays}
 
 
 def _run(config: Path, out: Path, env: dict) -> dict:
@@ -49,12 +59,14 @@ def _run(config: Path, out: Path, env: dict) -> dict:
     return json.loads((out / "metrics.json").read_text())
 
 
-def test_loop_time_does_not_depend_on_the_compile_cache(tmp_path):
+def test_loop_time_and_bits_do_not_depend_on_the_compile_cache(tmp_path):
     """800 steps, first with empty private caches (everything compiles), then with the caches
     the first run wrote. The compilation lands in compile_time_s and setup_time_s, never in
-    loop_time_s (the cost the speed charts use); the warm run compiles nothing."""
+    loop_time_s (the cost the speed charts use); the warm run compiles nothing; and both
+    compute the same bits (numba 0.68 fused multiply-adds differently in a freshly compiled
+    parallel loop than in the cached one, until "contract" left FAST)."""
     config = tmp_path / "rayleigh.yaml"
-    config.write_text(yaml.safe_dump(CONFIG))
+    config.write_text(yaml.safe_dump(ELLIPTIC))
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba"),
            "SPHLAB_CACHE_DIR": str(tmp_path / "sphlab")}
     cold = _run(config, tmp_path / "cold", env)
@@ -65,7 +77,10 @@ def test_loop_time_does_not_depend_on_the_compile_cache(tmp_path):
         assert abs(parts - m["wall_time_s"]) < 1e-6 * m["wall_time_s"]
         assert m["particle_steps_per_s"] * m["loop_time_s"] == \
             pytest.approx(m["n_particles"] * m["n_steps"], rel=1e-9)
-    assert _bits(tmp_path / "cold") == _bits(tmp_path / "warm")  # the same arithmetic
+    assert any((tmp_path / "numba").rglob("*.nbi")), "the first run wrote no cache"
+    cold_bits, warm_bits = _bits(tmp_path / "cold"), _bits(tmp_path / "warm")
+    assert cold_bits["snapshot"].keys() == warm_bits["snapshot"].keys()
+    assert cold_bits == warm_bits  # the same arithmetic
     assert cold["compilations"] > 10 and warm["compilations"] == 0  # the cache holds everything
     assert cold["compile_time_s"] > warm["compile_time_s"] + 2.0
     # The loop of 800 steps takes 0.3-0.5 s, and a shared machine moves that by a third (CI on
