@@ -3,7 +3,7 @@
 How much numerical viscosity does a scheme add, where does it break, and what does it cost?
 """
 
-__version__ = "0.10.0"
+__version__ = "0.11.0"
 
 from . import cache as _cache  # noqa: E402
 

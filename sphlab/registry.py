@@ -27,10 +27,12 @@ class Params(BaseModel):
 
 # The plugin contract's version: bumped whenever a hook a plugin implements or calls changes, with
 # a line in CONTRACT_CHANGES saying what a plugin written for the version before must change.
-PLUGIN_API = 1
+PLUGIN_API = 2
 CONTRACT_CHANGES = {
     1: "the contract of sphlab 0.8, docs/plugins.md: among others Scene.set_walls(st, t0, t1) "
        "and Scene.measure(run), which took (st, t) and (samples, nu) in sphlab 0.2",
+    2: "sphlab 0.11: a scheme's Params derive from sphlab.schemes.SchemeParams (dt, rho0, "
+       "relax_steps, skin), which the engine reads without a fallback; the rest is 1's",
 }
 
 
@@ -100,6 +102,8 @@ class Plugin:
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     Params: ClassVar[type[Params]] = Params
+    # What every plugin of the family's Params must derive from (the fields the engine reads)
+    params_base: ClassVar[type[Params]] = Params
     plugin_api: ClassVar[int] = PLUGIN_API
 
     def __init__(self, params: Params | None = None):
@@ -221,6 +225,15 @@ def _args(sig: inspect.Signature) -> str:
                            for p in sig.parameters.values()) + ")"
 
 
+def _stale_params(cls: type[Plugin]) -> str | None:
+    """Why the class's Params do not derive from its family's ``params_base``, or None."""
+    base = cls.params_base
+    if isinstance(cls.Params, type) and issubclass(cls.Params, base):
+        return None
+    return (f"its Params {getattr(cls.Params, '__name__', cls.Params)!r} do not derive from "
+            f"{base.__module__}.{base.__qualname__}")
+
+
 def _stale_hook(cls: type[Plugin]) -> str | None:
     """The first method the class overrides that cannot take its base's arguments."""
     for name, fn in vars(cls).items():
@@ -248,7 +261,7 @@ def check_contract(cls: type[Plugin], origin: str) -> None:
         side = "newer than" if isinstance(declared, int) and declared > PLUGIN_API else "older than"
         raise PluginError(f"{origin} was written for sphlab plugin API {declared}, {side} this "
                           f"sphlab's {PLUGIN_API} ({now})")
-    stale = _stale_hook(cls)
+    stale = _stale_hook(cls) or _stale_params(cls)
     if stale:
         raise PluginError(f"{origin} does not fit sphlab plugin API {PLUGIN_API}: {stale} "
                           f"({CONTRACT_CHANGES[PLUGIN_API]})")

@@ -290,7 +290,7 @@ def _advance(cfg, scheme, st, plan, res, clock, monitor, progress) -> None:
     # with the frame's velocity), so the relaxed particles would depend on U and the frame
     st.p.vx[: st.nf] = 0.0
     st.p.vy[: st.nf] = 0.0
-    _relax(scheme, st, getattr(scheme.params, "relax_steps", 0), clock)
+    _relax(scheme, st, scheme.params.relax_steps, clock)
     st.scene.initial_velocity(st.p, st.nf)
     _record(st, scheme, res, U)
     t_loop, c_loop = time.perf_counter(), clock.compiling()

@@ -18,7 +18,7 @@ from .loop_inputs import Kern, Props
 from .neighbors import NeighborList
 from .particles import Particles
 from .registry import compiled_floats
-from .schemes import Scheme
+from .schemes import DEFAULT_SKIN
 from .space import Domain
 from .specialize import engine_passes
 
@@ -33,7 +33,7 @@ class State:
     wall_model: object
     orientation: object
     scene: object
-    skin: float = Scheme.default_skin  # the list's skin, a length (scene units, like scene.dx)
+    skin: float = DEFAULT_SKIN  # the list's skin, a length (scene units, like scene.dx)
     t: float = 0.0
     step: int = 0
     # per-particle kernel tensors G (see sphlab.kernels.tensor) and sigma * det G

@@ -25,6 +25,7 @@ from pydantic import Field
 from .errors import PluginError
 from .kernels.tensor import grad_w_g, tensor_arrays, w_g
 from .particles import Particles
+from .registry import check_contract
 from .scenes.base import Scene, SceneParams
 from .space import Domain
 from .specialize import binding
@@ -518,10 +519,16 @@ def check_scheme(scheme, steps: int = 40, nu: float = 0.1, seed: int = 0,
       its docs) linear momentum changes by round-off only: 1e-12 of sum m |v|;
     * the same seed gives the same bits (no unseeded randomness, no racing reductions);
     * a square lattice at rest stays at rest: every speed under 1e-10 after ``steps`` steps
-      (by symmetry every pair sum of a perfect lattice is zero).
+      (by symmetry every pair sum of a perfect lattice is zero);
+    * and first, the class fits the plugin contract as loading it would check
+      (:func:`sphlab.registry.check_contract`: its hooks' arguments, Params on SchemeParams).
     """
     cls = scheme if isinstance(scheme, type) else type(scheme)
     label = _label(scheme)
+    try:
+        check_contract(cls, label)
+    except PluginError as exc:
+        raise AssertionError(str(exc)) from None
     fresh = lambda: cls(_instance(scheme).params)  # noqa: E731 (a scheme keeps state)
     st, before, after, scale, v0 = _box_run(fresh(), PeriodicBox(), steps, nu, seed)
     p, nf = st.p, st.nf

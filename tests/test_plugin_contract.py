@@ -79,6 +79,44 @@ def test_a_plugin_of_another_contract_is_refused_in_one_line(monkeypatch, cls, w
     assert f"plugin API {registry.PLUGIN_API}" in msg or "newer" in msg
 
 
+def test_a_scheme_whose_params_lack_the_engines_fields_is_refused_in_one_line(monkeypatch):
+    """A scheme of plugin API 1 with its own Params (dt, but no relax_steps or skin): the
+    engine reads those without a fallback since API 2, so the scheme is refused at load,
+    naming SchemeParams and what changed; the same scheme on SchemeParams loads."""
+    from pydantic import Field
+
+    from sphlab.registry import Params
+    from sphlab.schemes import SchemeParams
+    from sphlab.schemes.density_homogenization import DensityHomogenization
+
+    class OwnParams(Params):
+        dt: float = Field(0.1, gt=0)
+
+    class OldScheme(DensityHomogenization):
+        name = "old_scheme"
+        Params = OwnParams
+
+    class NewParams(SchemeParams):
+        dt: float = Field(0.1, gt=0)
+
+    class NewScheme(DensityHomogenization):
+        name = "new_scheme"
+        Params = NewParams
+
+    def load(cls):
+        monkeypatch.setattr(registry, "_entry_points", lambda group: [_EP(cls.name, cls)])
+        return registry.load_group("sphlab.schemes", "scheme")
+
+    with pytest.raises(PluginError) as exc:
+        load(OldScheme)
+    msg = str(exc.value)
+    assert "\n" not in msg and "oldscene 0.2.0" in msg and "old_scheme" in msg, msg
+    assert "'OwnParams' do not derive from sphlab.schemes.SchemeParams" in msg, msg
+    assert f"plugin API {registry.PLUGIN_API}" in msg and "relax_steps" in msg, msg
+    assert load(NewScheme).names() == ["new_scheme"]
+    assert NewScheme().params.relax_steps == 100 and NewScheme().skin == 0.3
+
+
 def test_a_plugin_that_fits_loads(monkeypatch):
     assert _group(monkeypatch, Fine).names() == ["fine"]
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sphlab.registry import registry
+from sphlab.registry import Params, registry
 from sphlab.scenes.rayleigh import Rayleigh
 from sphlab.schemes.density_homogenization import DensityHomogenization
 from sphlab.testing import check_scene, check_scheme
@@ -70,6 +70,20 @@ def test_a_scheme_that_pushes_is_caught():
         check_scheme(_Pushed())
     with pytest.raises(AssertionError, match="at rest reached speed"):
         check_scheme(_Pushed(), conserves_momentum=False)
+
+
+class _OwnParams(DensityHomogenization):
+    """Params of its own (plugin API 1's freedom): no relax_steps or skin for the engine."""
+
+    name = "own_params_test"
+
+    class Params(Params):
+        dt: float = 0.25
+
+
+def test_a_scheme_off_the_contract_is_caught_before_it_runs():
+    with pytest.raises(AssertionError, match="do not derive from sphlab.schemes.SchemeParams"):
+        check_scheme(_OwnParams)
 
 
 def test_a_scheme_with_unseeded_randomness_is_caught():

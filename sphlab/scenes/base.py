@@ -228,12 +228,12 @@ class Scene(Plugin):
 def periodic_length_problems(length: float, plugins: dict, what: str) -> list[str]:
     """A periodic length must hold the neighbour search twice: the minimum image of
     sphlab.space finds one image of each neighbour only if length >= 2 (radius + skin)."""
-    from ..schemes import Scheme
+    from ..schemes import DEFAULT_SKIN
 
     kernel, scheme = plugins.get("kernel"), plugins.get("scheme")
     if kernel is None:
         return []
-    skin = scheme.skin if scheme is not None else Scheme.default_skin
+    skin = scheme.skin if scheme is not None else DEFAULT_SKIN
     need = 2.0 * (kernel.radius + skin)
     if length >= need:
         return []

@@ -2,17 +2,36 @@
 
 from typing import ClassVar
 
+from pydantic import Field
+
 from ..errors import UserError
-from ..registry import Plugin
+from ..registry import Params, Plugin
+
+
+DEFAULT_SKIN = 0.3  # SchemeParams.skin's default, also where no scheme is given yet
+
+
+class SchemeParams(Params):
+    """What the engine reads from every scheme's parameters; a scheme's own model derives from
+    it and redeclares a field to give it its own default (the contract since plugin API 2)."""
+
+    dt: float = Field(gt=0, description="time step (h/U)")
+    # null: the summation density of the scene's ideal lattice, so that the lattice at rest
+    # is in equilibrium whatever the kernel
+    rho0: float | None = Field(None, gt=0, description="reference density; null: lattice value")
+    relax_steps: int = Field(100, ge=0, description="relaxation steps before t = 0")
+    # A length in the scene's units (like scene.dx, not scaled by kernel.h): neighbour lists
+    # are reused until a particle has moved skin / 2.
+    skin: float = Field(DEFAULT_SKIN, ge=0,
+                        description="neighbour-list skin (a length, scene units)")
 
 
 class Scheme(Plugin):
     family = "scheme"
+    Params = SchemeParams
+    params_base = SchemeParams
     # Families whose plugins a scheme cannot use, with the reason (checked when a run is set up).
     incompatible: ClassVar[dict] = {}
-    # The neighbour-list skin of a scheme without a ``skin`` parameter (a length, in the scene's
-    # units like scene.dx): lists are reused until a particle has moved half of it.
-    default_skin: ClassVar[float] = 0.3
     # The target (or reference) density; :meth:`prepare` sets it, from the scene's lattice.
     rho0: float = 1.0
 
@@ -22,8 +41,13 @@ class Scheme(Plugin):
 
     @property
     def skin(self) -> float:
-        """The neighbour-list skin this scheme runs with (its ``skin`` parameter, if it has one)."""
-        return getattr(self.params, "skin", self.default_skin)
+        """The neighbour-list skin this scheme runs with."""
+        return self.params.skin
+
+    def reference_density(self, st) -> float:
+        """``params.rho0``, or the summation density of the scene's ideal lattice."""
+        rho0 = self.params.rho0
+        return rho0 if rho0 is not None else st.scene.lattice_density(st.kernel)
 
     def prepare(self, state) -> None:
         """Called once before the first step (e.g. to set the target density)."""

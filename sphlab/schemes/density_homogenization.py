@@ -25,15 +25,14 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..errors import UserError
-from ..registry import Params
 from ..space import wrap
-from . import Scheme
+from . import Scheme, SchemeParams
 from .corrector_stability import (correction_bound, correction_for_mach, corrector_mach,
                                   lattice_response)
 from .wcsph import VISCOUS
 
 
-class DHParams(Params):
+class DHParams(SchemeParams):
     # Time step in units of h / U. The paper: 0.05 (channels), 0.25 (Rayleigh flow, annulus).
     dt: float = Field(0.05, gt=0, description="time step (h/U)")
     # N, corrector iterations per step.
@@ -48,15 +47,11 @@ class DHParams(Params):
     # Or C such that long waves across the kernel's weakest direction travel at U / mach (the
     # corrector's effective sound speed; U the scene's reference speed).
     mach: float | None = Field(None, gt=0, le=10, description="C from an effective Mach number")
-    # Target density; null: the summation density of the scene's ideal lattice.
-    rho0: float | None = Field(None, gt=0, description="target density; null: lattice value")
     # rho0 is lowered by this fraction: a small background pressure that keeps strong
     # corrections quiet (docs/method.md, "Pitfalls").
     background: float = Field(0.0, ge=0, lt=0.5, description="fraction by which rho0 is lowered")
-    # Steps of homogenisation at rest before t = 0, from the jittered lattice.
-    relax_steps: int = Field(100, ge=0, description="relaxation steps before t = 0")
-    # Neighbour-list skin, a length in the scene's units (like scene.dx, not scaled by
-    # kernel.h): lists are reused until a particle moves skin / 2.
+    # Neighbour-list skin 0.1, not the base's 0.3: fewer pairs a row for the N corrector
+    # passes of every step, at the cost of more frequent rebuilds
     skin: float = Field(0.1, ge=0, description="neighbour-list skin (a length, scene units)")
     # Cancel the net torque of the corrector's fluid-fluid forces, which are not central with
     # an elliptic kernel (docs/method.md, "A torque-free corrector"): by a rigid counter-
@@ -124,9 +119,7 @@ class DensityHomogenization(Scheme):
                                                  st.scene.reference_speed())}
 
     def prepare(self, st) -> None:
-        rho_lattice = st.scene.lattice_density(st.kernel)
-        rho0 = self.params.rho0 if self.params.rho0 is not None else rho_lattice
-        self.rho0 = rho0 * (1.0 - self.params.background)
+        self.rho0 = self.reference_density(st) * (1.0 - self.params.background)
         self._response = lattice_response(st.kernel, *st.scene.lattice_spacing())
         self.strength = self.corrector_strength(st.scene, st.kernel, self._response)
         if not np.isfinite(self.strength):

@@ -122,10 +122,9 @@ from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import cg
 
 from ..errors import Unstable
-from ..registry import Params
 from ..space import wrap
 from ..specialize import passes_for, plugin_functions
-from . import Scheme
+from . import Scheme, SchemeParams
 
 LOOPS = Path(__file__).with_name("isph_loops.py")
 # The literature constants of the time-step bounds (Cummins & Rudman 1999; Morris et al. 1997).
@@ -143,7 +142,7 @@ def time_step_bounds(h: float, U: float, nu: float) -> dict[str, tuple[float, st
     return out
 
 
-class ISPHParams(Params):
+class ISPHParams(SchemeParams):
     # Time step (h/U). 0.1 is under both bounds of every shipped config (circular kernel at
     # h = 1.3: CFL 0.25 h / U = 0.325; viscous 0.125 h^2 / nu = 0.42 at Taylor-Green's
     # nu = 0.5) and of the elliptic kernel at f = 0.6 (CFL 0.25 beta / U = 0.158 at h = 1).
@@ -180,18 +179,11 @@ class ISPHParams(Params):
     # The pressure's free constant: 0 mean over the fluid plus this many rho0 U^2 (seen by
     # the symmetric gradient only).
     background: float = Field(0.0, ge=0, le=10, description="pressure offset / (rho0 U^2)")
-    # Target density; null: the summation density of the scene's ideal lattice (as in DH).
-    rho0: float | None = Field(None, gt=0, description="reference density; null: lattice value")
     # The weight of the density-invariant source in the relaxation: 1 is Shao & Lo's full
     # step. The relaxation always corrects with the difference gradient: with the symmetric
     # one the pressures of -3 rho0 U^2 and below that a 3 % density error makes at dt = 0.1
     # clump the particles (the annulus ran away within 3 steps, at every weight down to 0.2).
     relax_source: float = Field(1.0, gt=0, le=1, description="density source weight at rest")
-    # Density-invariant projections at rest before t = 0, from the jittered lattice.
-    relax_steps: int = Field(100, ge=0, description="relaxation steps before t = 0")
-    # Neighbour-list skin, a length in the scene's units (like scene.dx, not scaled by
-    # kernel.h): lists are reused until a particle moves skin / 2.
-    skin: float = Field(0.3, ge=0, description="neighbour-list skin (a length, scene units)")
 
 
 class ProjectionISPH(Scheme):
@@ -206,9 +198,9 @@ class ProjectionISPH(Scheme):
         return time_step_bounds(min(kernel.axes()), scene.reference_speed(), viscosity.nu)
 
     def prepare(self, st) -> None:
-        prm, k = self.params, st.kernel
+        k = st.kernel
         self.refuse_time_step(st)
-        self.rho0 = prm.rho0 if prm.rho0 is not None else st.scene.lattice_density(k)
+        self.rho0 = self.reference_density(st)
         self.h_min = min(k.axes())
         self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])
         self.loops = passes_for(LOOPS, **plugin_functions(k, st.wall_model, st.viscosity))

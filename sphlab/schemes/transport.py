@@ -78,10 +78,9 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from ..registry import Params
 from ..space import wrap
 from ..specialize import passes_for, plugin_functions
-from . import Scheme
+from . import Scheme, SchemeParams
 from .kdk import KickDriftKick
 from .wcsph import time_step_bounds as wcsph_bounds
 
@@ -93,7 +92,7 @@ def transport_loops(st):
     return passes_for(TEMPLATE, **plugin_functions(st.kernel, st.wall_model, st.viscosity))
 
 
-class TransportParams(Params):
+class TransportParams(SchemeParams):
     # Time step (h/U): 0.02 is under the CFL bound 0.25 / 11 = 0.0227 at mach 0.1 (U = 1,
     # h = 1); a dt above a bound is refused, not clipped.
     dt: float = Field(0.02, gt=0, description="time step (h/U); refused above the bound")
@@ -103,15 +102,10 @@ class TransportParams(Params):
     # c^2) and PySPH's Taylor-Green example's.
     background: float = Field(1.0, ge=0, le=10,
                               description="background pressure p_b / (rho0 c^2) of v~")
-    # Reference density; null: the summation density of the scene's ideal lattice.
-    rho0: float | None = Field(None, gt=0, description="reference density; null: lattice value")
     # Damped steps at rest before t = 0, as wcsph's (two acoustic crossings of the paper's
     # channel at dt = 0.02, mach 0.1).
     relax_steps: int = Field(400, ge=0, description="damped relaxation steps before t = 0")
     relax_damping: float = Field(0.05, gt=0, le=1, description="velocity damping per relax step")
-    # Neighbour-list skin, a length in the scene's units: lists are reused until a particle
-    # moves skin / 2.
-    skin: float = Field(0.3, ge=0, description="neighbour-list skin (a length, scene units)")
     # The transport correction of the momentum equation (module docstring, "stress"); each
     # scheme sets its default (edac: advective, tvf: conservative; docs/decisions.md).
     stress: Literal["advective", "conservative"] = Field(
@@ -140,7 +134,7 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
     def prepare(self, st) -> None:
         prm, k = self.params, st.kernel
         self.refuse_time_step(st)
-        self.rho0 = prm.rho0 if prm.rho0 is not None else st.scene.lattice_density(k)
+        self.rho0 = self.reference_density(st)
         self.c = st.scene.sound_speed_scale(st.viscosity.nu) / prm.mach
         self.pb = prm.background * self.rho0 * self.c * self.c
         self.h_min = min(k.axes())

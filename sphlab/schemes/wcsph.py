@@ -67,9 +67,8 @@ import numba as nb
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..registry import Params
 from ..space import wrap
-from . import Scheme
+from . import Scheme, SchemeParams
 from .kdk import KickDriftKick
 
 # The literature constants of the time-step bound (Monaghan 1992; Morris et al. 1997).
@@ -108,7 +107,7 @@ def time_step_bounds(h: float, c: float, U: float, nu: float) -> dict[str, tuple
     return out
 
 
-class WCSPHParams(Params):
+class WCSPHParams(SchemeParams):
     # Time step (h/U). 0.02 is under the CFL bound 0.25 / 11 = 0.0227 of every built-in scene at
     # mach 0.1 (U ~ 1, h = 1); a dt above the bound is refused, not clipped.
     dt: float = Field(0.02, gt=0, description="time step (h/U); refused above the bound")
@@ -125,8 +124,6 @@ class WCSPHParams(Params):
     # delta-SPH coefficient; 0.1 is Molteni & Colagrossi's value. Continuity density only:
     # left out, it is 0 with density: summation (see _delta_default).
     delta: float = Field(0.1, ge=0, le=1, description="delta-SPH density diffusion (0: off)")
-    # Target density; null: the summation density of the scene's ideal lattice (as in DH).
-    rho0: float | None = Field(None, gt=0, description="reference density; null: lattice value")
     # Uniform background pressure in units of rho0 c^2. 0: it regularises the particles but
     # shifts the rows next to mirrored walls (0.05 moved the Rayleigh wall offset -0.56 -> -0.83).
     background: float = Field(0.0, ge=0, le=1, description="background pressure / (rho0 c^2)")
@@ -135,9 +132,6 @@ class WCSPHParams(Params):
     relax_steps: int = Field(400, ge=0, description="damped relaxation steps before t = 0")
     # Fraction of the fluid velocity removed after each relaxation step (damping rate / dt).
     relax_damping: float = Field(0.05, gt=0, le=1, description="velocity damping per relax step")
-    # Neighbour-list skin, a length in the scene's units (like scene.dx, not scaled by
-    # kernel.h): lists are reused until a particle moves skin / 2.
-    skin: float = Field(0.3, ge=0, description="neighbour-list skin (a length, scene units)")
 
     @model_validator(mode="before")
     @classmethod
@@ -171,8 +165,7 @@ class WCSPH(KickDriftKick, Scheme):
     def prepare(self, st) -> None:
         prm, k = self.params, st.kernel
         self.refuse_time_step(st)
-        rho_lattice = st.scene.lattice_density(k)
-        self.rho0 = prm.rho0 if prm.rho0 is not None else rho_lattice
+        self.rho0 = self.reference_density(st)
         self.c = st.scene.sound_speed_scale(st.viscosity.nu) / prm.mach
         self.h_min = min(k.axes())  # the bounds' h: the kernel's shortest axis scale
         self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])  # delta-SPH's h (alpha beta = h^2)
