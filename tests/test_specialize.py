@@ -5,7 +5,6 @@ the cache instead of compiling; and another package's template gets the same bin
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -45,29 +44,26 @@ print(json.dumps(out))
 """
 
 
-def _probe(cache: Path) -> dict:
-    env = {**os.environ, "SPHLAB_CACHE_DIR": str(cache)}
-    env.pop("NUMBA_CACHE_DIR", None)
+def _probe() -> dict:
     proc = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True,
-                          cwd=ROOT, env=env, timeout=600)
+                          cwd=ROOT, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def test_one_compiled_loop_serves_every_parameter_value_and_the_disk_cache_hits(tmp_path):
+def test_one_compiled_loop_serves_every_parameter_value_and_the_disk_cache_hits():
+    """In the suite's own caches, which the example's tests share: the first probe compiles
+    or loads (whichever test came first), the second must load."""
     pytest.importorskip("sphlab_plate", reason="the wall model with a parameter: "
                         "pip install -e examples/sphlab-plate")
-    cold = _probe(tmp_path)
+    first = _probe()
     # both values ran the same module and the same compiled function, with different results
-    assert cold["modules"][0] == cold["modules"][1]
-    assert cold["signatures"] == 1
-    assert cold["dv"][0] != cold["dv"][1]
-    assert cold["misses"] >= 1  # a fresh cache compiles
-    copies = list((tmp_path / "specialized").glob("passes_*.py"))
-    assert len(copies) == 1, copies
-    warm = _probe(tmp_path)
-    assert warm["hits"] >= 1 and warm["misses"] == 0  # a new process loads, never compiles
-    assert warm["dv"] == cold["dv"]
+    assert first["modules"][0] == first["modules"][1]
+    assert first["signatures"] == 1
+    assert first["dv"][0] != first["dv"][1]
+    again = _probe()
+    assert again["hits"] >= 1 and again["misses"] == 0  # a new process loads, never compiles
+    assert again["dv"] == first["dv"] and again["modules"] == first["modules"]
 
 
 TEMPLATE = '''

@@ -26,7 +26,8 @@ from pydantic import Field, model_validator
 
 from ..errors import UserError
 from ..space import wrap
-from . import Scheme, SchemeParams
+from . import SchemeParams
+from .predictor_corrector import PredictorCorrector
 from .corrector_stability import (correction_bound, correction_for_mach, corrector_mach,
                                   lattice_response)
 from .wcsph import VISCOUS
@@ -73,7 +74,7 @@ class DHParams(SchemeParams):
         return self
 
 
-class DensityHomogenization(Scheme):
+class DensityHomogenization(PredictorCorrector):
     name = "density_homogenization"
     description = "the paper's incompressible SPH: predictor + N density-homogenising corrections"
     Params = DHParams
@@ -151,6 +152,12 @@ class DensityHomogenization(Scheme):
         vx, vy = st.wall_model.viscous_velocities(st)
         st.engine.viscous_acceleration(vx, vy, out_x, out_y)
 
+    def begin_step(self, st, at_rest: bool) -> None:
+        """The rows at x(t), and the densities at x(t) that the viscous term reads."""
+        self.begin_forces(st)
+        if st.viscosity.active and not at_rest:
+            self.density(st, st.p.x, st.p.y)
+
     def iterate(self, st, n_iter, vx, vy, xs, ys) -> None:
         """N corrector iterations in compiled code, returning to Python only to rebuild the list."""
         done = 0
@@ -207,33 +214,23 @@ class DensityHomogenization(Scheme):
             w["pgx"], w["pgy"] = np.empty((rows, cols)), np.empty((rows, cols))
         return (w["pgx"], w["pgy"])
 
-    def step(self, st, at_rest: bool = False) -> None:
-        """One time step; ``at_rest`` (the relaxation) drops explicit terms and stops the walls."""
-        prm, p, nf, w = self.params, st.p, st.nf, self._work
-        dt = prm.dt
-        self.set_walls(st, st.t + dt, at_rest)
-        self.begin_forces(st)
-
-        vx, vy = w["vx"], w["vy"]
-        vx[:] = p.vx[:nf]
-        vy[:] = p.vy[:nf]
-        if not at_rest:
-            if st.viscosity.active:
-                self.viscous(st, w["ax"], w["ay"])
-                vx += dt * w["ax"]
-                vy += dt * w["ay"]
-            st.scene.predictor(st, vx, vy, dt)
-
+    def correct_velocities(self, st, vx, vy, at_rest: bool) -> None:
+        """Step 2: N density-homogenising corrections (and the torque's cancellation)."""
+        p, nf, w, dt = st.p, st.nf, self._work, self.params.dt
         xs, ys = w["xs"], w["ys"]
         # Wall particles go straight to their place at t + dt; fluid moves tentatively.
         xs[nf:] = p.x[nf:] + dt * p.vx[nf:]
         ys[nf:] = p.y[nf:] + dt * p.vy[nf:]
         st.hold_walls(xs, ys)
         w["tau"][:] = 0.0
-        self.iterate(st, prm.iterations, vx, vy, xs, ys)
+        self.iterate(st, self.params.iterations, vx, vy, xs, ys)
         if self.torque_free:
             self.cancel_torque(st, vx, vy, xs, ys)
 
+    def move(self, st, vx, vy, at_rest: bool) -> None:
+        """Step 3: x(t + dt) = x(t) + v^(N) dt; the walls where the corrector put them."""
+        p, nf, w, dt = st.p, st.nf, self._work, self.params.dt
+        xs, ys = w["xs"], w["ys"]
         p.x[:nf] += dt * vx
         p.y[:nf] += dt * vy
         p.x[nf:] = xs[nf:]
@@ -241,17 +238,3 @@ class DensityHomogenization(Scheme):
         p.vx[:nf] = vx
         p.vy[:nf] = vy
         wrap(p.x, p.y, st.origin, st.period)
-        st.t += dt
-        st.step += 1
-
-    def relax(self, st, steps: int) -> None:
-        """Homogenise the jittered lattice at rest: fluid velocities are zeroed every step."""
-        p, nf = st.p, st.nf
-        for _ in range(steps):
-            p.vx[:nf] = 0.0
-            p.vy[:nf] = 0.0
-            self.step(st, at_rest=True)
-            st.t -= self.params.dt
-            st.step -= 1
-        p.vx[:nf] = 0.0
-        p.vy[:nf] = 0.0

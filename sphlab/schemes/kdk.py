@@ -1,10 +1,16 @@
-"""The kick-drift-kick pieces the explicit schemes share (wcsph, edac, tvf).
+"""The kick-drift-kick base of the explicit schemes (wcsph, edac, tvf, and sphlab-deltaplus).
 
-A kick adds half a step of the last force evaluation's acceleration (``self._work["ax"]``,
-``["ay"]``) and the scene's predictor terms; the force bound dt <= 0.25 sqrt(h / |a|max)
-(Monaghan 1992, ARAA 30, 543) depends on the flow, so it is checked on every force evaluation
-and ends the run as 'unstable', naming the bound. ``self.h_min`` is the kernel's shortest axis
-scale, set by the scheme's ``prepare``.
+One step (velocity Verlet, the leapfrog in its kick-drift-kick form):
+
+    v^(n+1/2) = v^n + dt/2 a(x^n, v^n)           kick
+    x^(n+1) = x^n + dt v^(n+1/2)                  drift (each scheme's: its density, its v~)
+    v^(n+1) = v^(n+1/2) + dt/2 a(x^(n+1), ...)    kick
+
+The end-of-step acceleration is kept for the next step's first kick (``_fresh``). A kick adds
+half a step of the last force evaluation's acceleration (``self._work["ax"]``, ``["ay"]``) and
+the scene's predictor terms; the force bound dt <= 0.25 sqrt(h / |a|max) (Monaghan 1992, ARAA
+30, 543) depends on the flow, so it is checked on every force evaluation and ends the run as
+'unstable', naming the bound. ``h_min`` is the kernel's shortest axis scale.
 """
 
 from __future__ import annotations
@@ -14,12 +20,56 @@ import math
 import numpy as np
 
 from ..errors import Unstable
+from . import Scheme
 
 FORCE = 0.25  # the force bound's literature constant
 
 
-class KickDriftKick:
-    """Mixin for a scheme with ``params.dt``, ``h_min`` and work arrays ``ax``, ``ay``."""
+class KickDriftKick(Scheme):
+    """A scheme with ``params.mach`` stepped by kick-drift-kick: a subclass gives ``_forces``
+    (the acceleration into work ``ax``, ``ay``, then ``_check_force_bound``) and ``drift``."""
+
+    def prepare(self, st) -> None:
+        """The explicit schemes' constants: the dt bounds checked, rho0, the sound speed c, the
+        kernel's shortest axis scale (the bounds' h) and its geometric mean (alpha beta = h^2);
+        a subclass adds its work arrays and ends with the summation density."""
+        k = st.kernel
+        self.refuse_time_step(st)
+        self.rho0 = self.reference_density(st)
+        self.c = st.scene.sound_speed_scale(st.viscosity.nu) / self.params.mach
+        self.h_min = min(k.axes())
+        self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])
+        self._fresh = False  # whether work ax, ay hold the acceleration of the current state
+
+    def reset_acceleration(self) -> None:
+        """Forget the cached end-of-step acceleration: the next step evaluates it afresh."""
+        self._fresh = False
+
+    def _summation(self, st, x, y) -> None:
+        st.neighbors_at(x, y)
+        st.engine.summation_density(x, y)
+
+    def begin_step(self, st, at_rest: bool) -> None:
+        """Called first in every step (the relaxation's too); nothing here."""
+
+    def drift(self, st, dt: float, at_rest: bool) -> None:
+        """x^(n+1) from the half-kicked velocities (and whatever the scheme updates with it)."""
+        raise NotImplementedError
+
+    def step(self, st, at_rest: bool = False) -> None:
+        """One kick-drift-kick step; ``at_rest`` (the relaxation) stops the walls and drops the
+        viscous and scene terms."""
+        dt = self.params.dt
+        self.begin_step(st, at_rest)
+        self.set_walls(st, st.t + dt, at_rest)
+        if not self._fresh:
+            self._forces(st, at_rest)
+        self._kick(st, 0.5 * dt, at_rest)
+        self.drift(st, dt, at_rest)
+        self._forces(st, at_rest)
+        self._kick(st, 0.5 * dt, at_rest)
+        st.t += dt
+        st.step += 1
 
     def _check_force_bound(self, st) -> None:
         w = self._work
@@ -39,7 +89,6 @@ class KickDriftKick:
         vy += half * w["ay"]
         if not at_rest:
             st.scene.predictor(st, vx, vy, half)
-
 
     def _relax_damped(self, st, steps: int) -> None:
         """Steps at rest, the fluid's velocities damped by ``params.relax_damping`` after each

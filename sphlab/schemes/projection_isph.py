@@ -124,7 +124,8 @@ from scipy.sparse.linalg import cg
 from ..errors import Unstable
 from ..space import wrap
 from ..specialize import passes_for, plugin_functions
-from . import Scheme, SchemeParams
+from . import SchemeParams
+from .predictor_corrector import PredictorCorrector
 
 LOOPS = Path(__file__).with_name("isph_loops.py")
 # The literature constants of the time-step bounds (Cummins & Rudman 1999; Morris et al. 1997).
@@ -186,7 +187,7 @@ class ISPHParams(SchemeParams):
     relax_source: float = Field(1.0, gt=0, le=1, description="density source weight at rest")
 
 
-class ProjectionISPH(Scheme):
+class ProjectionISPH(PredictorCorrector):
     name = "projection_isph"
     description = ("projection ISPH: pressure Poisson equation per step (Cummins & Rudman 1999,"
                    " Shao & Lo 2003), Jacobi-preconditioned CG")
@@ -315,16 +316,6 @@ class ProjectionISPH(Scheme):
         vx += dt * w["ax"]
         vy += dt * w["ay"]
 
-    def predictor(self, st, vx, vy) -> None:
-        """v* = v^n + dt a_visc + the scene's terms (fluid velocities in place)."""
-        dt, w = self.params.dt, self._work
-        if st.viscosity.active:
-            gvx, gvy = st.wall_model.viscous_velocities(st)
-            st.engine.viscous_acceleration(gvx, gvy, w["ax"], w["ay"])
-            vx += dt * w["ax"]
-            vy += dt * w["ay"]
-        st.scene.predictor(st, vx, vy, dt)
-
     def shift_particles(self, st) -> None:
         """Lind et al.'s shifting at x^(n+1), with the densities of x^n (the step's volumes)."""
         p, nf, w = st.p, st.nf, self._work
@@ -336,15 +327,16 @@ class ProjectionISPH(Scheme):
                                      self.params.shift, self.h_mean, self.params.dt, nf)
         self.stats["max_shift"] = max(self.stats["max_shift"], float(big))
 
-    def step(self, st, at_rest: bool = False) -> None:
-        """One projection step; ``at_rest`` (the relaxation) stops the walls, drops the explicit
-        terms and projects on the density-invariant source alone."""
-        prm, p, nf, w = self.params, st.p, st.nf, self._work
-        dt = prm.dt
-        self.set_walls(st, st.t + dt, at_rest)
-        mode = "euler" if at_rest else prm.position_update
-        theta = {"euler": 0.0, "trapezoid": 0.0, "midpoint": 0.5, "predictor": 1.0}[mode]
-        if theta > 0.0:  # the operators at x^n + theta dt v^n (walls with their velocity)
+    def _theta(self, at_rest: bool) -> tuple[str, float]:
+        """The position update (euler at rest) and where its operators sit, x^n + theta dt v^n."""
+        mode = "euler" if at_rest else self.params.position_update
+        return mode, {"euler": 0.0, "trapezoid": 0.0, "midpoint": 0.5, "predictor": 1.0}[mode]
+
+    def begin_step(self, st, at_rest: bool) -> None:
+        """The rows and densities at x^n + theta dt v^n (walls with their velocity)."""
+        p, w, dt = st.p, self._work, self.params.dt
+        _, theta = self._theta(at_rest)
+        if theta > 0.0:
             w["x0"][:], w["y0"][:] = p.x, p.y
             p.x += theta * dt * p.vx
             p.y += theta * dt * p.vy
@@ -352,15 +344,18 @@ class ProjectionISPH(Scheme):
             wrap(p.x, p.y, st.origin, st.period)
         self.begin_forces(st)
         self.density(st, p.x, p.y)
-        vx, vy = w["vx"], w["vy"]
-        vx[:] = p.vx[:nf]
-        vy[:] = p.vy[:nf]
-        if not at_rest:
-            self.predictor(st, vx, vy)
+
+    def correct_velocities(self, st, vx, vy, at_rest: bool) -> None:
+        """The projection; at rest on the density-invariant source alone."""
         if at_rest:
-            self.project(st, vx, vy, prm.relax_source, "difference")
+            self.project(st, vx, vy, self.params.relax_source, "difference")
         else:
-            self.project(st, vx, vy, prm.density_source)
+            self.project(st, vx, vy, self.params.density_source)
+
+    def move(self, st, vx, vy, at_rest: bool) -> None:
+        """Back to x^n, then the position update; shifting at x^(n+1) after the flow's steps."""
+        prm, p, nf, w, dt = self.params, st.p, st.nf, self._work, self.params.dt
+        mode, theta = self._theta(at_rest)
         if theta > 0.0:
             p.x[:], p.y[:] = w["x0"], w["y0"]
         if mode == "euler":
@@ -377,20 +372,10 @@ class ProjectionISPH(Scheme):
         if prm.shift > 0.0 and not at_rest:
             self.shift_particles(st)
         wrap(p.x, p.y, st.origin, st.period)
-        st.t += dt
-        st.step += 1
 
     def relax(self, st, steps: int) -> None:
-        """Density-invariant projections at rest (velocities zeroed each step); st.t, st.step
-        are left as they were, and the PPE statistics restart for the time loop."""
-        p, nf = st.p, st.nf
-        t, step = st.t, st.step
-        for _ in range(steps):
-            p.vx[:nf] = 0.0
-            p.vy[:nf] = 0.0
-            self.step(st, at_rest=True)
-        p.vx[:nf] = 0.0
-        p.vy[:nf] = 0.0
-        st.t, st.step = t, step
+        """Density-invariant projections at rest (PredictorCorrector.relax); the PPE
+        statistics restart for the time loop."""
+        super().relax(st, steps)
         self._work["p"][:] = 0.0  # the relaxation's pressure is no guess for the flow's
         self.reset_stats()

@@ -80,7 +80,7 @@ from pydantic import Field
 
 from ..space import wrap
 from ..specialize import passes_for, plugin_functions
-from . import Scheme, SchemeParams
+from . import SchemeParams
 from .kdk import KickDriftKick
 from .wcsph import time_step_bounds as wcsph_bounds
 
@@ -112,7 +112,7 @@ class TransportParams(SchemeParams):
         "conservative", description="transport correction: (v~ - v).grad v, or Adami's div A")
 
 
-class TransportVelocityScheme(KickDriftKick, Scheme):
+class TransportVelocityScheme(KickDriftKick):
     """The shared step; a subclass gives the pressure (``_pressure``) and may add bounds."""
 
     Params = TransportParams
@@ -132,35 +132,21 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
                                      h_mean=math.sqrt(a * b))
 
     def prepare(self, st) -> None:
-        prm, k = self.params, st.kernel
-        self.refuse_time_step(st)
-        self.rho0 = self.reference_density(st)
-        self.c = st.scene.sound_speed_scale(st.viscosity.nu) / prm.mach
-        self.pb = prm.background * self.rho0 * self.c * self.c
-        self.h_min = min(k.axes())
-        self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])
+        super().prepare(st)
+        self.pb = self.params.background * self.rho0 * self.c * self.c
         self.loops = transport_loops(st)
         nf, n = st.nf, len(st.p)
         self._work = {key: np.zeros(n) for key in ("pr", "pavg", "tvx", "tvy", "xs", "ys")}
         self._work.update({key: np.zeros(nf) for key in ("ax", "ay", "bx", "by", "vax", "vay")})
-        self._fresh = False  # whether the work arrays hold the current state's accelerations
         self._started = False  # whether the first step of the flow (not the relaxation) ran
         self._summation(st, st.p.x, st.p.y)
 
     def describe(self, st) -> dict:
         return {"background_pressure": self.pb, "sound_speed": self.c}
 
-    def reset_acceleration(self) -> None:
-        """Forget the cached end-of-step accelerations: the next step evaluates them afresh."""
-        self._fresh = False
-
     def density(self, st, x, y) -> None:
         """The summation density at (x, y) into st.p.rho (both schemes' density)."""
         self._summation(st, x, y)
-
-    def _summation(self, st, x, y) -> None:
-        st.neighbors_at(x, y)
-        st.engine.summation_density(x, y)
 
     def _pressure(self, st, at_rest: bool) -> None:
         """Fill work pr (fluid, and walls when their own density counts) and pavg; ``at_rest``:
@@ -206,10 +192,8 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
     def _start(self, st) -> None:
         """Called once, before the first step of the flow (after the relaxation)."""
 
-    def step(self, st, at_rest: bool = False) -> None:
-        """One kick-drift-kick step; ``at_rest`` (the relaxation) stops the walls and drops the
-        viscous and scene terms."""
-        dt = self.params.dt
+    def begin_step(self, st, at_rest: bool) -> None:
+        """The flow's first step (after the relaxation) starts the scheme's own state."""
         if not at_rest and not self._started:
             self._started = True
             self._start(st)
@@ -218,16 +202,11 @@ class TransportVelocityScheme(KickDriftKick, Scheme):
             # flow's v would make the first stress -rho v v, which depends on the frame
             self._work["tvx"][:] = st.p.vx
             self._work["tvy"][:] = st.p.vy
-        self.set_walls(st, st.t + dt, at_rest)
-        if not self._fresh:
-            self._forces(st, at_rest)
-        self._kick(st, 0.5 * dt, at_rest)
+
+    def drift(self, st, dt: float, at_rest: bool) -> None:
+        """v~ from the half-kicked v, then the particles (and a pressure state) move on v~."""
         self._transport_velocity(st, 0.5 * dt)
         self._drift(st, dt)
-        self._forces(st, at_rest)
-        self._kick(st, 0.5 * dt, at_rest)
-        st.t += dt
-        st.step += 1
 
     def relax(self, st, steps: int) -> None:
         """Damped steps at rest (KickDriftKick._relax_damped); the flow's first step follows."""

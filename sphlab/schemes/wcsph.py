@@ -60,7 +60,6 @@ this scheme's own equilibrium; the continuity density then starts from the summa
 
 from __future__ import annotations
 
-import math
 from typing import Literal
 
 import numba as nb
@@ -68,7 +67,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from ..space import wrap
-from . import Scheme, SchemeParams
+from . import SchemeParams
 from .kdk import KickDriftKick
 
 # The literature constants of the time-step bound (Monaghan 1992; Morris et al. 1997).
@@ -149,7 +148,7 @@ class WCSPHParams(SchemeParams):
         return self
 
 
-class WCSPH(KickDriftKick, Scheme):
+class WCSPH(KickDriftKick):
     name = "wcsph"
     description = "weakly compressible SPH: stiff EOS, continuity or summation density, KDK"
     Params = WCSPHParams
@@ -163,22 +162,12 @@ class WCSPH(KickDriftKick, Scheme):
         return time_step_bounds(min(kernel.axes()), c, U, viscosity.nu)
 
     def prepare(self, st) -> None:
-        prm, k = self.params, st.kernel
-        self.refuse_time_step(st)
-        self.rho0 = self.reference_density(st)
-        self.c = st.scene.sound_speed_scale(st.viscosity.nu) / prm.mach
-        self.h_min = min(k.axes())  # the bounds' h: the kernel's shortest axis scale
-        self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])  # delta-SPH's h (alpha beta = h^2)
+        super().prepare(st)  # h_mean is delta-SPH's h
         nf, n = st.nf, len(st.p)
         self._work = {key: np.zeros(n) for key in ("xs", "ys", "pt")}
         self._work.update({key: np.zeros(nf) for key in ("ax", "ay", "vax", "vay", "drho")})
-        self._fresh = False  # whether ax, ay hold the acceleration of the current state
         self._summing = False  # True while relaxing: density() sums in either mode
         self._summation(st, st.p.x, st.p.y)  # the continuity density starts from it
-
-    def reset_acceleration(self) -> None:
-        """Forget the cached end-of-step acceleration: the next step evaluates it afresh."""
-        self._fresh = False
 
     def density(self, st, x, y) -> None:
         """The scheme's density into st.p.rho: summation (Eq. 1) at (x, y); with continuity the
@@ -188,10 +177,6 @@ class WCSPH(KickDriftKick, Scheme):
                 raise ValueError("a continuity density exists only at the particles' positions")
             return
         self._summation(st, x, y)
-
-    def _summation(self, st, x, y) -> None:
-        st.neighbors_at(x, y)
-        st.engine.summation_density(x, y)
 
     def _forces(self, st, at_rest: bool) -> None:
         """a(x, rho, v) at the current state into work ax, ay (summation density first)."""
@@ -226,26 +211,17 @@ class WCSPH(KickDriftKick, Scheme):
         st.engine.continuity_rate(xs, ys, prm.delta * h * self.c, DELTA_ETA2 * h * h, w["drho"])
         p.rho[:nf] += dt * w["drho"]
 
-    def step(self, st, at_rest: bool = False) -> None:
-        """One kick-drift-kick step; ``at_rest`` (the relaxation) stops the walls and drops the
-        viscous and scene terms, and always uses the summation density."""
-        prm, p = self.params, st.p
-        dt = prm.dt
-        self.set_walls(st, st.t + dt, at_rest)
-        if not self._fresh:
-            self._forces(st, at_rest)
-        self._kick(st, 0.5 * dt, at_rest)
-        if prm.density == "continuity" and not at_rest:
+    def drift(self, st, dt: float, at_rest: bool) -> None:
+        """The continuity density at the midpoint (not at rest: the relaxation sums), then
+        x^(n+1) = x^n + dt v^(n+1/2) and the subclass's :meth:`after_drift`."""
+        p = st.p
+        if self.params.density == "continuity" and not at_rest:
             self._continuity(st, dt)
         p.x += dt * p.vx  # wall particles move with their wall's velocity
         p.y += dt * p.vy
         st.hold_walls(p.x, p.y)
         wrap(p.x, p.y, st.origin, st.period)
         self.after_drift(st, at_rest)
-        self._forces(st, at_rest)
-        self._kick(st, 0.5 * dt, at_rest)
-        st.t += dt
-        st.step += 1
 
     def after_drift(self, st, at_rest: bool) -> None:
         """A subclass's correction of the drifted positions x^(n+1) (particle shifting, say),
