@@ -71,3 +71,32 @@ def atomic_write(path: Path, data: str | bytes) -> None:
         f.write(data.encode() if isinstance(data, str) else data)
         f.flush()
         os.fsync(f.fileno())
+
+
+def write_once(path: Path, data: str | bytes) -> None:
+    """Write ``path`` whole if it does not exist, and never replace it: a process that loses
+    the race leaves the first copy (same name, same text) and its modification time as they
+    were. numba keys a module's disk cache on its source file's time stamp, so a second
+    writer's copy would make the first writer's compiled code stale."""
+    path = Path(path)
+    if path.exists():
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+                               suffix=f".tmp{path.suffix}")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, file_mode())
+        try:
+            os.link(tmp, path)  # fails if the name exists: no replace
+        except FileExistsError:
+            pass
+        except OSError:  # a file system without hard links: replace, if still absent
+            if not path.exists():
+                os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)

@@ -32,7 +32,8 @@ CONTRACT_CHANGES = {
     1: "the contract of sphlab 0.8, docs/plugins.md: among others Scene.set_walls(st, t0, t1) "
        "and Scene.measure(run), which took (st, t) and (samples, nu) in sphlab 0.2",
     2: "sphlab 0.11: a scheme's Params derive from sphlab.schemes.SchemeParams (dt, rho0, "
-       "relax_steps, skin), which the engine reads without a fallback; the rest is 1's",
+       "relax_steps, skin; relax_steps defaults to 100, the engine took 0 without it), which "
+       "the engine reads without a fallback; the rest is 1's",
 }
 
 

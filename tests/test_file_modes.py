@@ -8,6 +8,7 @@ import stat
 import numpy as np
 import pytest
 
+from sphlab.files import file_mode, write_once
 from sphlab.output import atomic_write, write_snapshots
 
 
@@ -40,3 +41,28 @@ def test_snapshot_files_follow_the_umask(tmp_path, umask):
     files = sorted(tmp_path.iterdir())
     assert [f.name for f in files] == ["snap_0000.npz", "snap_0000.vtu", "snapshots.pvd"]
     assert {_mode(f) for f in files} == {0o644}
+
+
+def test_write_once_never_replaces_a_file(tmp_path, monkeypatch):
+    """The second writer of a specialised copy leaves the first (its inode and time stamp,
+    which numba's cache index reads), also where hard links are refused; no temporary stays."""
+    path = tmp_path / "passes_x.py"
+    write_once(path, "a = 1\n")
+    first = os.stat(path)
+    assert oct(first.st_mode & 0o777) == oct(file_mode())
+    write_once(path, "a = 2\n")  # exists: nothing written
+    monkeypatch.setattr(os.path, "exists", lambda p: False)  # lost the race after the check
+    write_once(path, "a = 3\n")
+    monkeypatch.undo()
+    again = os.stat(path)
+    assert (again.st_ino, again.st_mtime_ns) == (first.st_ino, first.st_mtime_ns)
+    assert path.read_text() == "a = 1\n"
+
+    def no_links(src, dst):
+        raise PermissionError("hard links not supported")
+
+    monkeypatch.setattr(os, "link", no_links)
+    other = tmp_path / "passes_y.py"
+    write_once(other, "b = 1\n")
+    assert other.read_text() == "b = 1\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["passes_x.py", "passes_y.py"]

@@ -87,7 +87,7 @@ def boosted(config: str, overrides, uf: float, t_end: float = T_END, every: floa
     st.orientation.initialize(st)
     st.update_tensor()
     st.p.vx[:st.nf] = 0.0  # relaxed at rest (the module docstring)
-    scheme.relax(st, getattr(scheme.params, "relax_steps", 0))
+    scheme.relax(st, scheme.params.relax_steps)
     scene.initial_velocity(st.p, st.nf)
     samples = []
 

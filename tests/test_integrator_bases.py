@@ -11,6 +11,7 @@ relaxes at rest without moving the clock and leaves the fluid at rest.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from sphlab.registry import registries
 from sphlab.schemes.kdk import KickDriftKick
@@ -79,19 +80,25 @@ def test_kick_drift_kick_is_time_reversible_and_a_first_order_step_is_not():
     assert _there_and_back(first) > 1e3 * max(back, 1e-15)
 
 
-def test_predictor_corrector_relaxes_at_rest_without_moving_the_clock():
-    cls = registries()["scheme"].get("density_homogenization")
-    scheme = cls(cls.Params(dt=0.25, iterations=2))
+@pytest.mark.parametrize("name, params", [("density_homogenization", {"dt": 0.25, "iterations": 2}),
+                                          ("projection_isph", {"dt": 0.1})])
+def test_predictor_corrector_relaxes_at_rest_without_moving_the_clock(name, params):
+    cls = registries()["scheme"].get(name)
+    scheme = cls(cls.Params(**params))
     st = _state(scheme)
     p, nf = st.p, st.nf
     x0 = p.x[:nf].copy()
     st.t, st.step = 1.5, 6
+    seen, update = [], st.orientation.update
+    st.orientation.update = lambda s: (seen.append((s.t, s.step)), update(s))
     scheme.relax(st, 5)
+    del st.orientation.update
     assert (st.t, st.step) == (1.5, 6)
+    assert seen == [(1.5, 6)] * 5  # every step at rest starts at the same time
     assert np.all(p.vx[:nf] == 0.0) and np.all(p.vy[:nf] == 0.0)
     assert np.max(np.abs(p.x[:nf] - x0)) > 1e-6  # the corrector did move the jittered lattice
     scheme.step(st)
-    assert st.t == 1.75 and st.step == 7
+    assert st.t == 1.5 + params["dt"] and st.step == 7
 
 
 def test_the_bases_wrap_what_they_move():

@@ -117,6 +117,26 @@ def test_a_scheme_whose_params_lack_the_engines_fields_is_refused_in_one_line(mo
     assert NewScheme().params.relax_steps == 100 and NewScheme().skin == 0.3
 
 
+def test_scheme_params_keep_their_bounds_under_a_bare_redeclaration():
+    """pydantic replaces a redeclared field whole: ``dt: float = 0.1`` drops gt=0, and the
+    base checks the engine's bounds again after validation."""
+    from pydantic import ValidationError
+
+    from sphlab.schemes import SchemeParams
+
+    class Bare(SchemeParams):
+        dt: float = 0.1
+        skin: float = 0.2
+
+    assert Bare().dt == 0.1
+    with pytest.raises(ValidationError, match="dt must be > 0"):
+        Bare(dt=-1.0)
+    with pytest.raises(ValidationError, match="skin must be >= 0"):
+        Bare(skin=-0.1)
+    with pytest.raises(ValidationError, match="greater than 0"):  # not redeclared: its own
+        Bare(rho0=0.0)
+
+
 def test_a_plugin_that_fits_loads(monkeypatch):
     assert _group(monkeypatch, Fine).names() == ["fine"]
 

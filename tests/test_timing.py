@@ -83,10 +83,10 @@ def test_loop_time_and_bits_do_not_depend_on_the_compile_cache(tmp_path):
     assert cold_bits == warm_bits  # the same arithmetic
     assert cold["compilations"] > 10 and warm["compilations"] == 0  # the cache holds everything
     assert cold["compile_time_s"] > warm["compile_time_s"] + 2.0
-    # The loop of 800 steps takes 0.3-0.5 s, and a shared machine moves that by a third (CI on
-    # record: 0.52 s cold, 0.38 s warm), so this is no speed test: compilation leaking into the
-    # loop would move it by seconds (the loop's first step compiles ~8 s of code here), and a
-    # twentieth of the cold run's compile time is the leak this bounds.
+    # The loop of 800 steps takes about 0.5 s, and a shared machine moves that by a third, so
+    # this is no speed test: compilation leaking into the loop would move it by seconds (the
+    # cold run compiles for ~50 s, much of it in the first steps), and a twentieth of the
+    # cold run's compile time is the leak this bounds.
     assert abs(cold["loop_time_s"] - warm["loop_time_s"]) < 0.05 * cold["compile_time_s"], (
         cold["loop_time_s"], warm["loop_time_s"], cold["compile_time_s"])
 

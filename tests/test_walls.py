@@ -40,8 +40,9 @@ def _linear_shear(no_slip, h=1.0, plate=0.0, s=0.05):
     assert np.all(p.vx[_bottom(st)] == (plate if plate else 1.0))
     p.vx[_bottom(st)] = plate
     ax, ay = np.zeros(nf), np.zeros(nf)
-    scheme.viscous(st, ax, ay)
-    vx, _ = st.wall_model.viscous_velocities(st)
+    scheme.begin_step(st, at_rest=False)  # the rows and densities of the step's viscous term
+    vx, vy = st.wall_model.viscous_velocities(st)
+    st.engine.viscous_acceleration(vx, vy, ax, ay)  # as PredictorCorrector.predict reads it
     return st, ax, vx
 
 

@@ -2,7 +2,7 @@
 
 from typing import ClassVar
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from ..errors import UserError
 from ..registry import Params, Plugin
@@ -24,6 +24,18 @@ class SchemeParams(Params):
     # are reused until a particle has moved skin / 2.
     skin: float = Field(DEFAULT_SKIN, ge=0,
                         description="neighbour-list skin (a length, scene units)")
+
+    @model_validator(mode="after")
+    def _engine_bounds(self):
+        """The bounds above also for a subclass that redeclares a field without them (pydantic
+        replaces a redeclared field whole, constraints included)."""
+        bad = [f"{k} must be {op} 0" for k, op, ok in (
+            ("dt", ">", self.dt > 0), ("relax_steps", ">=", self.relax_steps >= 0),
+            ("skin", ">=", self.skin >= 0),
+            ("rho0", ">", self.rho0 is None or self.rho0 > 0)) if not ok]
+        if bad:
+            raise ValueError("; ".join(bad))
+        return self
 
 
 class Scheme(Plugin):

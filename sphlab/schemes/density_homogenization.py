@@ -145,13 +145,6 @@ class DensityHomogenization(PredictorCorrector):
         st.passes.homogenisation_pressure(p.rho, self.rho0, pt, n)
         st.engine.pressure_force(x, y, pt, c, out_x, out_y)
 
-    def viscous(self, st, out_x, out_y) -> None:
-        """Explicit viscous acceleration at x(t), with densities at x(t)."""
-        p = st.p
-        self.density(st, p.x, p.y)
-        vx, vy = st.wall_model.viscous_velocities(st)
-        st.engine.viscous_acceleration(vx, vy, out_x, out_y)
-
     def begin_step(self, st, at_rest: bool) -> None:
         """The rows at x(t), and the densities at x(t) that the viscous term reads."""
         self.begin_forces(st)

@@ -9,7 +9,9 @@ One step, on the fluid's velocities v (walls take the scene's):
     x^(n+1) from v^n and v^(n+1)                        move (each scheme's update)
 
 The relaxation before t = 0 runs the same step at rest: no explicit terms, walls stopped, the
-fluid's velocities zeroed before every step and at the end, st.t and st.step kept.
+fluid's velocities zeroed before every step and at the end, and every step starts at the same
+st.t and st.step (the clock stands still: an orientation strategy that reads st.t sees no time
+pass at rest).
 """
 
 from __future__ import annotations
@@ -63,13 +65,13 @@ class PredictorCorrector(Scheme):
 
     def relax(self, st, steps: int) -> None:
         """``steps`` steps at rest, the fluid's velocities zeroed before each and at the end;
-        st.t and st.step are left as they were."""
+        each step starts at st.t and st.step as they were."""
         p, nf = st.p, st.nf
         t, step = st.t, st.step
         for _ in range(steps):
             p.vx[:nf] = 0.0
             p.vy[:nf] = 0.0
             self.step(st, at_rest=True)
+            st.t, st.step = t, step
         p.vx[:nf] = 0.0
         p.vy[:nf] = 0.0
-        st.t, st.step = t, step
