@@ -169,3 +169,17 @@ def one_thread():
     numba.set_num_threads(1)
     yield
     numba.set_num_threads(before)
+
+
+# The files whose tests take a minute or more on the 2-core machine (the one cold compile, a
+# package's own suite, every study's figures, the bad-input subprocesses, dask clusters),
+# run first: `--dist loadfile` hands a worker a whole file, and one of these started last
+# kept one worker busy for its minute while the other idled. A scheduling hint only: the
+# order within a file, and of every other file, is kept.
+LONG_FIRST = ("test_timing.py", "test_plugin_example_plate.py", "test_figures.py",
+              "test_bounded_input.py", "test_dask_real.py", "test_study_interrupt.py")
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: i for i, name in enumerate(LONG_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
