@@ -163,7 +163,7 @@ def test_pressure_equation_matches_a_brute_force_sum():
     # dp_a/dt = rho_a c^2 sum_b (m_b/rho_b) v_ab . grad W + nu_e / m_a sum_b (V_a^2 + V_b^2)
     # 2 rho_a rho_b / (rho_a + rho_b) (p_a - p_b) r . grad W / (r^2 + eps), against numpy.
     scheme, st = box("edac")
-    p, nf, w = st.p, st.nf, scheme._work
+    p, nf, w = st.p, st.nf, scheme.work
     rng = np.random.default_rng(5)
     w["pr"][:] = rng.standard_normal(nf)
     dp = np.zeros(nf)
@@ -190,7 +190,7 @@ def test_pressure_diffusion_smooths_a_pressure_peak():
     scheme, st = box("edac", alpha=2.0)
     st.p.vx[:] = 0.0
     st.p.vy[:] = 0.0
-    pr = scheme._work["pr"]
+    pr = scheme.work["pr"]
     pr[:] = 0.0
     pr[100] = 1.0
     vol = st.p.m / st.p.rho
@@ -211,7 +211,7 @@ def test_wall_pressure_carries_the_free_vortex_radial_gradient(centripetal):
     # the consistent condition, and the extrapolation is Shepard's.
     scheme, st = config_state("annulus.yaml", ["scheme.name=edac", "scheme.dt=0.02", "scene.jitter=0",
                                                f"scene.centripetal={str(centripetal).lower()}"])
-    p, nf, w = st.p, st.nf, scheme._work
+    p, nf, w = st.p, st.nf, scheme.work
     st.scene.initial_velocity(p, nf)
     C, rho0 = st.scene.params.circulation, scheme.rho0
     r = np.hypot(p.x, p.y)

@@ -65,8 +65,8 @@ class _KickThenDrift(KickDriftKick):
 
     def step(self, st, at_rest=False):
         dt = self.params.dt
-        self._forces(st, at_rest)
-        self._kick(st, dt, at_rest)
+        self.forces(st, at_rest)
+        self.kick(st, dt, at_rest)
         self.drift(st, dt, at_rest)
         st.t += dt
         st.step += 1

@@ -88,7 +88,7 @@ def _momentum(st):
 
 
 def _divergence(scheme, st, vx, vy):
-    p, nf, w = st.p, st.nf, scheme._work
+    p, nf, w = st.p, st.nf, scheme.work
     ux, uy = np.zeros(len(p)), np.zeros(len(p))
     ux[:nf], uy[:nf] = vx, vy
     scheme.loops.divergence(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, ux, uy, p.rho,
@@ -130,14 +130,14 @@ def test_projection_removes_the_divergence_of_a_smooth_field():
     d0 = np.linalg.norm(_divergence(scheme, st, vx, vy))
     scheme.project(st, vx, vy, 0.0)
     exact = -p.rho * (np.cos(k * p.x) + np.cos(k * p.y)) / (k * scheme.params.dt)
-    pr = scheme._work["p"]
+    pr = scheme.work["p"]
     assert np.max(np.abs(pr - exact)) < 0.01 * np.max(np.abs(exact))
     d1 = np.linalg.norm(_divergence(scheme, st, vx, vy))
     assert d1 < 0.05 * d0, d1 / d0
     # the projected field kept its solenoidal part: nearly nothing of a Taylor-Green field moves
     ux, uy = -np.cos(k * p.x) * np.sin(k * p.y), np.sin(k * p.x) * np.cos(k * p.y)
     vx, vy = ux.copy(), uy.copy()
-    scheme._work["p"][:] = 0.0
+    scheme.work["p"][:] = 0.0
     scheme.project(st, vx, vy, 0.0)
     assert np.max(np.hypot(vx - ux, vy - uy)) < 0.05, np.max(np.hypot(vx - ux, vy - uy))
 

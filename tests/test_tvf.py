@@ -138,10 +138,10 @@ def test_advective_correction_matches_a_brute_force_sum():
 
 def test_pressure_is_the_equation_of_state_of_the_summation_density():
     scheme, st = box("tvf")
-    scheme._forces(st, at_rest=False)
+    scheme.forces(st, at_rest=False)
     p, nf = st.p, st.nf
     ref = scheme.rho0 * scheme.c ** 2 * (p.rho[:nf] / scheme.rho0 - 1.0)
-    assert np.allclose(scheme._work["pr"][:nf], ref, rtol=1e-12, atol=1e-12)
+    assert np.allclose(scheme.work["pr"][:nf], ref, rtol=1e-12, atol=1e-12)
     assert np.ptp(ref) > 0  # the jittered box is not at p = 0
 
 

@@ -126,8 +126,8 @@ class DensityHomogenization(PredictorCorrector):
         if not np.isfinite(self.strength):
             raise UserError(self.check({"scene": st.scene, "kernel": st.kernel}))
         nf, n = st.nf, len(st.p)
-        self._work = {k: np.zeros(n) for k in ("xs", "ys", "pt")}
-        self._work.update({k: np.zeros(nf) for k in ("vx", "vy", "dvx", "dvy", "ax", "ay",
+        self.work = {k: np.zeros(n) for k in ("xs", "ys", "pt")}
+        self.work.update({k: np.zeros(nf) for k in ("vx", "vy", "dvx", "dvy", "ax", "ay",
                                                       "tau", "lever")})
         self.torque_mode = self._torque_mode(st)
         self.torque_free = self.torque_mode != "none"
@@ -140,7 +140,7 @@ class DensityHomogenization(PredictorCorrector):
 
     def correct(self, st, x, y, c, out_x, out_y) -> None:
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
-        p, pt = st.p, self._work["pt"]
+        p, pt = st.p, self.work["pt"]
         n = len(p) if st.wall_model.own_density else st.nf
         st.passes.homogenisation_pressure(p.rho, self.rho0, pt, n)
         st.engine.pressure_force(x, y, pt, c, out_x, out_y)
@@ -162,7 +162,7 @@ class DensityHomogenization(PredictorCorrector):
     def corrector_call(self, st, n_iter, vx, vy, xs, ys, max_shift) -> int:
         """One compiled call of up to ``n_iter`` iterations; it stops early (returning the
         number done) once a tentative position is ``max_shift`` from the list's positions."""
-        p, w, nl = st.p, self._work, st.nl
+        p, w, nl = st.p, self.work, st.nl
         ctl = (n_iter, self.params.dt, self.strength, self.rho0, st.nf, st.wall_model.own_density,
                self.torque_free)
         return st.passes.corrector_iterations(
@@ -180,7 +180,7 @@ class DensityHomogenization(PredictorCorrector):
         """Counter the torque the step's corrections added (the shares accumulated in the
         work array ``tau``): a rigid rotation of the fluid about its centre of mass (global),
         or tangential pair forces at the tentative positions (passes.couple_pass)."""
-        p, w = st.p, self._work
+        p, w = st.p, self.work
         if self.torque_mode == "global":
             nf = st.nf
             m, x, y = p.m[:nf], p.x[:nf], p.y[:nf]
@@ -198,7 +198,7 @@ class DensityHomogenization(PredictorCorrector):
         """(pgx, pgy) for the corrector's stored pair gradients, one column per entry of the
         longest row (grown as the rows grow); a 1 x 1 placeholder when one kernel serves a
         pair (st.kern a OneKern), where they are not used."""
-        w = self._work
+        w = self.work
         stored = not st.iso or self.torque_free
         cols = int(st.nl.rows.counts.max(initial=1)) if stored else 1
         rows = len(st.p) if stored else 1
@@ -209,7 +209,7 @@ class DensityHomogenization(PredictorCorrector):
 
     def correct_velocities(self, st, vx, vy, at_rest: bool) -> None:
         """Step 2: N density-homogenising corrections (and the torque's cancellation)."""
-        p, nf, w, dt = st.p, st.nf, self._work, self.params.dt
+        p, nf, w, dt = st.p, st.nf, self.work, self.params.dt
         xs, ys = w["xs"], w["ys"]
         # Wall particles go straight to their place at t + dt; fluid moves tentatively.
         xs[nf:] = p.x[nf:] + dt * p.vx[nf:]
@@ -222,7 +222,7 @@ class DensityHomogenization(PredictorCorrector):
 
     def move(self, st, vx, vy, at_rest: bool) -> None:
         """Step 3: x(t + dt) = x(t) + v^(N) dt; the walls where the corrector put them."""
-        p, nf, w, dt = st.p, st.nf, self._work, self.params.dt
+        p, nf, w, dt = st.p, st.nf, self.work, self.params.dt
         xs, ys = w["xs"], w["ys"]
         p.x[:nf] += dt * vx
         p.y[:nf] += dt * vy

@@ -134,10 +134,10 @@ class EDAC(TransportVelocityScheme):
     def prepare(self, st) -> None:
         super().prepare(st)
         self.nu_e = self.nu_edac(self.h_mean, self.c)
-        self._work["dp"] = np.zeros(st.nf)
-        self._work["gx"] = np.zeros(st.nf)
-        self._work["gy"] = np.zeros(st.nf)
-        self._work["pr"][:] = 0.0  # the relaxation starts from a uniform pressure
+        self.work["dp"] = np.zeros(st.nf)
+        self.work["gx"] = np.zeros(st.nf)
+        self.work["gy"] = np.zeros(st.nf)
+        self.work["pr"][:] = 0.0  # the relaxation starts from a uniform pressure
 
     def describe(self, st) -> dict:
         scene = self._scene_pressure(st) is not None
@@ -147,7 +147,7 @@ class EDAC(TransportVelocityScheme):
     @property
     def pressure(self):
         """The fluid's pressure (a view of the state)."""
-        return self._work["pr"]
+        return self.work["pr"]
 
     def _scene_pressure(self, st):
         if self.params.initial_pressure == "equilibrium":
@@ -157,11 +157,11 @@ class EDAC(TransportVelocityScheme):
     def _start(self, st) -> None:
         extra = self._scene_pressure(st)
         if extra is not None:
-            self._work["pr"][: st.nf] += extra
+            self.work["pr"][: st.nf] += extra
 
     def _pressure(self, st, at_rest: bool) -> None:
         """The walls' pressure (extrapolated from the fluid's) and pavg; the fluid's is the state."""
-        p, w, lp, nf = st.p, self._work, self.loops, st.nf
+        p, w, lp, nf = st.p, self.work, self.loops, st.nf
         own = st.wall_model.own_density
         if own:
             gx, gy = w["gx"], w["gy"]  # the scene's body force: its predictor terms over dt = 1
@@ -179,7 +179,7 @@ class EDAC(TransportVelocityScheme):
 
     def _drift(self, st, dt: float) -> None:
         """p^(n+1) = p^n + dt dp/dt at the midpoint x^n + dt/2 v~, then x^(n+1) = x^n + dt v~."""
-        p, w, nf = st.p, self._work, st.nf
+        p, w, nf = st.p, self.work, st.nf
         xs, ys = w["xs"], w["ys"]
         xs[:] = p.x + 0.5 * dt * w["tvx"]
         ys[:] = p.y + 0.5 * dt * w["tvy"]

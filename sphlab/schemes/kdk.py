@@ -6,8 +6,8 @@ One step (velocity Verlet, the leapfrog in its kick-drift-kick form):
     x^(n+1) = x^n + dt v^(n+1/2)                  drift (each scheme's: its density, its v~)
     v^(n+1) = v^(n+1/2) + dt/2 a(x^(n+1), ...)    kick
 
-The end-of-step acceleration is kept for the next step's first kick (``_fresh``). A kick adds
-half a step of the last force evaluation's acceleration (``self._work["ax"]``, ``["ay"]``) and
+The end-of-step acceleration is kept for the next step's first kick (``fresh``). A kick adds
+half a step of the last force evaluation's acceleration (``self.work["ax"]``, ``["ay"]``) and
 the scene's predictor terms; the force bound dt <= 0.25 sqrt(h / |a|max) (Monaghan 1992, ARAA
 30, 543) depends on the flow, so it is checked on every force evaluation and ends the run as
 'unstable', naming the bound. ``h_min`` is the kernel's shortest axis scale.
@@ -26,8 +26,9 @@ FORCE = 0.25  # the force bound's literature constant
 
 
 class KickDriftKick(Scheme):
-    """A scheme with ``params.mach`` stepped by kick-drift-kick: a subclass gives ``_forces``
-    (the acceleration into work ``ax``, ``ay``, then ``_check_force_bound``) and ``drift``."""
+    """A scheme with ``params.mach`` stepped by kick-drift-kick: a subclass gives ``forces``,
+    ``drift`` and ``relax`` (``relax_damped``, say), and ``self.work``, a dict of arrays with
+    the fluid's accelerations ``ax``, ``ay``."""
 
     def prepare(self, st) -> None:
         """The explicit schemes' constants: the dt bounds checked, rho0, the sound speed c, the
@@ -39,11 +40,11 @@ class KickDriftKick(Scheme):
         self.c = st.scene.sound_speed_scale(st.viscosity.nu) / self.params.mach
         self.h_min = min(k.axes())
         self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])
-        self._fresh = False  # whether work ax, ay hold the acceleration of the current state
+        self.fresh = False  # whether work ax, ay hold the acceleration of the current state
 
     def reset_acceleration(self) -> None:
         """Forget the cached end-of-step acceleration: the next step evaluates it afresh."""
-        self._fresh = False
+        self.fresh = False
 
     def _summation(self, st, x, y) -> None:
         st.neighbors_at(x, y)
@@ -51,6 +52,12 @@ class KickDriftKick(Scheme):
 
     def begin_step(self, st, at_rest: bool) -> None:
         """Called first in every step (the relaxation's too); nothing here."""
+
+    def forces(self, st, at_rest: bool) -> None:
+        """The acceleration at the current state into work ``ax``, ``ay``; then
+        ``check_force_bound(st)``, and ``self.fresh = True`` (the next step's first kick
+        reuses it)."""
+        raise NotImplementedError
 
     def drift(self, st, dt: float, at_rest: bool) -> None:
         """x^(n+1) from the half-kicked velocities (and whatever the scheme updates with it)."""
@@ -62,17 +69,17 @@ class KickDriftKick(Scheme):
         dt = self.params.dt
         self.begin_step(st, at_rest)
         self.set_walls(st, st.t + dt, at_rest)
-        if not self._fresh:
-            self._forces(st, at_rest)
-        self._kick(st, 0.5 * dt, at_rest)
+        if not self.fresh:
+            self.forces(st, at_rest)
+        self.kick(st, 0.5 * dt, at_rest)
         self.drift(st, dt, at_rest)
-        self._forces(st, at_rest)
-        self._kick(st, 0.5 * dt, at_rest)
+        self.forces(st, at_rest)
+        self.kick(st, 0.5 * dt, at_rest)
         st.t += dt
         st.step += 1
 
-    def _check_force_bound(self, st) -> None:
-        w = self._work
+    def check_force_bound(self, st) -> None:
+        w = self.work
         a2 = float(np.max(w["ax"] * w["ax"] + w["ay"] * w["ay"])) if st.nf else 0.0
         if not a2 > 0.0:  # at rest, or NaN (left to the stability monitor)
             return
@@ -82,21 +89,21 @@ class KickDriftKick(Scheme):
                            f"{FORCE} sqrt(h / |a|max) = {bound:.3g} (|a|max = {math.sqrt(a2):.3g},"
                            f" h = {self.h_min:g}) at step {st.step} (t = {st.t:g})")
 
-    def _kick(self, st, half: float, at_rest: bool) -> None:
-        p, nf, w = st.p, st.nf, self._work
+    def kick(self, st, half: float, at_rest: bool) -> None:
+        p, nf, w = st.p, st.nf, self.work
         vx, vy = p.vx[:nf], p.vy[:nf]
         vx += half * w["ax"]
         vy += half * w["ay"]
         if not at_rest:
             st.scene.predictor(st, vx, vy, half)
 
-    def _relax_damped(self, st, steps: int) -> None:
+    def relax_damped(self, st, steps: int) -> None:
         """Steps at rest, the fluid's velocities damped by ``params.relax_damping`` after each
         and zeroed at the end; st.t and st.step are left as they were, and the next step
         evaluates its forces afresh (the velocities, and soon the walls, change before t = 0)."""
         p, nf = st.p, st.nf
         t, step = st.t, st.step
-        self._fresh = False
+        self.fresh = False
         try:
             for _ in range(steps):
                 self.step(st, at_rest=True)
@@ -105,5 +112,5 @@ class KickDriftKick(Scheme):
             p.vx[:nf] = 0.0
             p.vy[:nf] = 0.0
         finally:
-            self._fresh = False
+            self.fresh = False
             st.t, st.step = t, step

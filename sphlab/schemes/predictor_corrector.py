@@ -31,7 +31,7 @@ class PredictorCorrector(Scheme):
     def predict(self, st, vx, vy) -> None:
         """v* = v^n + dt a_visc + the scene's terms, the fluid's velocities in place; the
         viscous term at the rows and densities ``begin_step`` left."""
-        dt, w = self.params.dt, self._work
+        dt, w = self.params.dt, self.work
         if st.viscosity.active:
             gvx, gvy = st.wall_model.viscous_velocities(st)
             st.engine.viscous_acceleration(gvx, gvy, w["ax"], w["ay"])
@@ -50,7 +50,7 @@ class PredictorCorrector(Scheme):
     def step(self, st, at_rest: bool = False) -> None:
         """One predictor-corrector step; ``at_rest`` (the relaxation) stops the walls and drops
         the explicit terms."""
-        p, nf, w = st.p, st.nf, self._work
+        p, nf, w = st.p, st.nf, self.work
         self.set_walls(st, st.t + self.params.dt, at_rest)
         self.begin_step(st, at_rest)
         vx, vy = w["vx"], w["vy"]

@@ -206,10 +206,10 @@ class ProjectionISPH(PredictorCorrector):
         self.h_mean = math.sqrt(k.axes()[0] * k.axes()[1])
         self.loops = passes_for(LOOPS, **plugin_functions(k, st.wall_model, st.viscosity))
         nf, n = st.nf, len(st.p)
-        self._work = {key: np.zeros(n) for key in ("ux", "uy", "div", "pt", "p", "x0", "y0")}
-        self._work.update({key: np.zeros(nf) for key in ("ax", "ay", "vx", "vy")})
-        self._work["indptr"] = np.zeros(n + 1, np.int64)
-        self._work["cgrad"], self._work["vgrad"] = np.zeros((nf, 2)), np.zeros((nf, 4))
+        self.work = {key: np.zeros(n) for key in ("ux", "uy", "div", "pt", "p", "x0", "y0")}
+        self.work.update({key: np.zeros(nf) for key in ("ax", "ay", "vx", "vy")})
+        self.work["indptr"] = np.zeros(n + 1, np.int64)
+        self.work["cgrad"], self.work["vgrad"] = np.zeros((nf, 2)), np.zeros((nf, 4))
         self.reset_stats()
 
     def reset_stats(self) -> None:
@@ -233,7 +233,7 @@ class ProjectionISPH(PredictorCorrector):
 
     def matrix(self, st):
         """K (CSR, every particle) at the current positions, densities and neighbour table."""
-        p, n, w = st.p, len(st.p), self._work
+        p, n, w = st.p, len(st.p), self.work
         nnz = int(self.loops.row_pointers(st.nl.rows.counts, n, w["indptr"]))
         indices, data = np.empty(nnz, np.int32), np.empty(nnz)
         h = self.h_mean
@@ -255,7 +255,7 @@ class ProjectionISPH(PredictorCorrector):
 
     def solve(self, K, b, step) -> np.ndarray:
         """p with K p = b (b projected on K's range), warm-started from the last pressure."""
-        prm, w = self.params, self._work
+        prm, w = self.params, self.work
         b = self.consistent(K, b)
         diag = K.diagonal()
         inv = np.where(diag > 0.0, 1.0 / np.where(diag > 0.0, diag, 1.0), 1.0)
@@ -282,7 +282,7 @@ class ProjectionISPH(PredictorCorrector):
 
     def pressure(self, st, ux, uy, alpha) -> np.ndarray:
         """The PPE's pressure for the velocity field (ux, uy) of every particle, into work p."""
-        p, nf, dt, w = st.p, st.nf, self.params.dt, self._work
+        p, nf, dt, w = st.p, st.nf, self.params.dt, self.work
         t0 = time.perf_counter()
         self.loops.divergence(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, ux, uy, p.rho,
                               nf, len(p), st.wall_prm, w["div"])
@@ -301,7 +301,7 @@ class ProjectionISPH(PredictorCorrector):
 
     def project(self, st, vx, vy, alpha, gradient=None) -> None:
         """v = v* - dt (1 / rho) grad p, fluid velocities (vx, vy) in place."""
-        p, nf, w, dt = st.p, st.nf, self._work, self.params.dt
+        p, nf, w, dt = st.p, st.nf, self.work, self.params.dt
         ux, uy = w["ux"], w["uy"]
         ux[:nf], uy[:nf] = vx, vy
         ux[nf:], uy[nf:] = p.vx[nf:], p.vy[nf:]
@@ -318,7 +318,7 @@ class ProjectionISPH(PredictorCorrector):
 
     def shift_particles(self, st) -> None:
         """Lind et al.'s shifting at x^(n+1), with the densities of x^n (the step's volumes)."""
-        p, nf, w = st.p, st.nf, self._work
+        p, nf, w = st.p, st.nf, self.work
         st.neighbors_at(p.x, p.y)
         gvx, gvy = st.wall_model.viscous_velocities(st)
         self.loops.shifting_terms(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, gvx, gvy,
@@ -334,7 +334,7 @@ class ProjectionISPH(PredictorCorrector):
 
     def begin_step(self, st, at_rest: bool) -> None:
         """The rows and densities at x^n + theta dt v^n (walls with their velocity)."""
-        p, w, dt = st.p, self._work, self.params.dt
+        p, w, dt = st.p, self.work, self.params.dt
         _, theta = self._theta(at_rest)
         if theta > 0.0:
             w["x0"][:], w["y0"][:] = p.x, p.y
@@ -354,7 +354,7 @@ class ProjectionISPH(PredictorCorrector):
 
     def move(self, st, vx, vy, at_rest: bool) -> None:
         """Back to x^n, then the position update; shifting at x^(n+1) after the flow's steps."""
-        prm, p, nf, w, dt = self.params, st.p, st.nf, self._work, self.params.dt
+        prm, p, nf, w, dt = self.params, st.p, st.nf, self.work, self.params.dt
         mode, theta = self._theta(at_rest)
         if theta > 0.0:
             p.x[:], p.y[:] = w["x0"], w["y0"]
@@ -377,5 +377,5 @@ class ProjectionISPH(PredictorCorrector):
         """Density-invariant projections at rest (PredictorCorrector.relax); the PPE
         statistics restart for the time loop."""
         super().relax(st, steps)
-        self._work["p"][:] = 0.0  # the relaxation's pressure is no guess for the flow's
+        self.work["p"][:] = 0.0  # the relaxation's pressure is no guess for the flow's
         self.reset_stats()

@@ -136,8 +136,8 @@ class TransportVelocityScheme(KickDriftKick):
         self.pb = self.params.background * self.rho0 * self.c * self.c
         self.loops = transport_loops(st)
         nf, n = st.nf, len(st.p)
-        self._work = {key: np.zeros(n) for key in ("pr", "pavg", "tvx", "tvy", "xs", "ys")}
-        self._work.update({key: np.zeros(nf) for key in ("ax", "ay", "bx", "by", "vax", "vay")})
+        self.work = {key: np.zeros(n) for key in ("pr", "pavg", "tvx", "tvy", "xs", "ys")}
+        self.work.update({key: np.zeros(nf) for key in ("ax", "ay", "bx", "by", "vax", "vay")})
         self._started = False  # whether the first step of the flow (not the relaxation) ran
         self._summation(st, st.p.x, st.p.y)
 
@@ -153,9 +153,9 @@ class TransportVelocityScheme(KickDriftKick):
         the relaxation (no scene terms)."""
         raise NotImplementedError
 
-    def _forces(self, st, at_rest: bool) -> None:
+    def forces(self, st, at_rest: bool) -> None:
         """a and b at the current state into work ax, ay, bx, by (summation density first)."""
-        p, w, nf, lp = st.p, self._work, st.nf, self.loops
+        p, w, nf, lp = st.p, self.work, st.nf, self.loops
         self.begin_forces(st)
         self._summation(st, p.x, p.y)
         self._pressure(st, at_rest)
@@ -170,12 +170,12 @@ class TransportVelocityScheme(KickDriftKick):
             st.engine.viscous_acceleration(vx, vy, w["vax"], w["vay"])
             w["ax"] += w["vax"]
             w["ay"] += w["vay"]
-        self._check_force_bound(st)
-        self._fresh = True
+        self.check_force_bound(st)
+        self.fresh = True
 
     def _transport_velocity(self, st, half: float) -> None:
         """v~ = v + dt/2 b for the fluid; wall particles move with their wall (v~ = v)."""
-        p, nf, w = st.p, st.nf, self._work
+        p, nf, w = st.p, st.nf, self.work
         w["tvx"][:] = p.vx
         w["tvy"][:] = p.vy
         w["tvx"][:nf] += half * w["bx"]
@@ -183,7 +183,7 @@ class TransportVelocityScheme(KickDriftKick):
 
     def _drift(self, st, dt: float) -> None:
         """x^(n+1) = x^n + dt v~ (a scheme with a pressure state updates it here too)."""
-        p, w = st.p, self._work
+        p, w = st.p, self.work
         p.x += dt * w["tvx"]
         p.y += dt * w["tvy"]
         st.hold_walls(p.x, p.y)
@@ -197,11 +197,11 @@ class TransportVelocityScheme(KickDriftKick):
         if not at_rest and not self._started:
             self._started = True
             self._start(st)
-            self._fresh = False
+            self.fresh = False
             # v~ = v until the first transport velocity: the relaxation's v~ (~0) against the
             # flow's v would make the first stress -rho v v, which depends on the frame
-            self._work["tvx"][:] = st.p.vx
-            self._work["tvy"][:] = st.p.vy
+            self.work["tvx"][:] = st.p.vx
+            self.work["tvy"][:] = st.p.vy
 
     def drift(self, st, dt: float, at_rest: bool) -> None:
         """v~ from the half-kicked v, then the particles (and a pressure state) move on v~."""
@@ -209,8 +209,8 @@ class TransportVelocityScheme(KickDriftKick):
         self._drift(st, dt)
 
     def relax(self, st, steps: int) -> None:
-        """Damped steps at rest (KickDriftKick._relax_damped); the flow's first step follows."""
+        """Damped steps at rest (KickDriftKick.relax_damped); the flow's first step follows."""
         try:
-            self._relax_damped(st, steps)
+            self.relax_damped(st, steps)
         finally:
             self._started = False

@@ -54,5 +54,5 @@ class TVF(TransportVelocityScheme):
     def _pressure(self, st, at_rest: bool) -> None:
         n = len(st.p) if st.wall_model.own_density else st.nf
         p0 = self.rho0 * self.c * self.c
-        tvf_pressure(st.p.rho, self.rho0, p0, n, self._work["pr"])
+        tvf_pressure(st.p.rho, self.rho0, p0, n, self.work["pr"])
         # pavg stays 0: TVF has no average-pressure subtraction

@@ -164,8 +164,8 @@ class WCSPH(KickDriftKick):
     def prepare(self, st) -> None:
         super().prepare(st)  # h_mean is delta-SPH's h
         nf, n = st.nf, len(st.p)
-        self._work = {key: np.zeros(n) for key in ("xs", "ys", "pt")}
-        self._work.update({key: np.zeros(nf) for key in ("ax", "ay", "vax", "vay", "drho")})
+        self.work = {key: np.zeros(n) for key in ("xs", "ys", "pt")}
+        self.work.update({key: np.zeros(nf) for key in ("ax", "ay", "vax", "vay", "drho")})
         self._summing = False  # True while relaxing: density() sums in either mode
         self._summation(st, st.p.x, st.p.y)  # the continuity density starts from it
 
@@ -178,9 +178,9 @@ class WCSPH(KickDriftKick):
             return
         self._summation(st, x, y)
 
-    def _forces(self, st, at_rest: bool) -> None:
+    def forces(self, st, at_rest: bool) -> None:
         """a(x, rho, v) at the current state into work ax, ay (summation density first)."""
-        prm, p, w, nf = self.params, st.p, self._work, st.nf
+        prm, p, w, nf = self.params, st.p, self.work, st.nf
         self.begin_forces(st)
         own = st.wall_model.own_density
         if prm.density == "summation" or at_rest:
@@ -196,12 +196,12 @@ class WCSPH(KickDriftKick):
             st.engine.viscous_acceleration(vx, vy, w["vax"], w["vay"])
             w["ax"] += w["vax"]
             w["ay"] += w["vay"]
-        self._check_force_bound(st)
-        self._fresh = True
+        self.check_force_bound(st)
+        self.fresh = True
 
     def _continuity(self, st, dt: float) -> None:
         """rho^(n+1) = rho^n + dt R at the midpoint positions, with the half-kicked velocities."""
-        prm, p, w, nf = self.params, st.p, self._work, st.nf
+        prm, p, w, nf = self.params, st.p, self.work, st.nf
         xs, ys = w["xs"], w["ys"]
         xs[:] = p.x + 0.5 * dt * p.vx
         ys[:] = p.y + 0.5 * dt * p.vy
@@ -229,10 +229,10 @@ class WCSPH(KickDriftKick):
         positions wrapped (sphlab.space.wrap). Nothing here."""
 
     def relax(self, st, steps: int) -> None:
-        """Damped WCSPH at rest (KickDriftKick._relax_damped), on the summation density."""
+        """Damped WCSPH at rest (KickDriftKick.relax_damped), on the summation density."""
         self._summing = True  # the relaxation runs on the summation density in either mode
         try:
-            self._relax_damped(st, steps)
+            self.relax_damped(st, steps)
             self._summation(st, st.p.x, st.p.y)  # the continuity density starts from it
         finally:
             self._summing = False
