@@ -172,12 +172,13 @@ def one_thread():
 
 
 # The files whose tests take a minute or more on the 2-core machine (the one cold compile, a
-# package's own suite, every study's figures, the bad-input subprocesses, dask clusters),
-# run first: `--dist loadfile` hands a worker a whole file, and one of these started last
-# kept one worker busy for its minute while the other idled. A scheduling hint only: the
-# order within a file, and of every other file, is kept.
+# package's own suite, every study's figures, the bad-input subprocesses) run first:
+# `--dist loadfile` hands a worker a whole file, and one of these started last kept one worker
+# busy for its minute while the other idled. A scheduling hint only: the order within a file,
+# and of every other file, is kept. The dask and signal tests, whose clusters and signals
+# run against the clock, stay where they were, away from the first minute's compiling.
 LONG_FIRST = ("test_timing.py", "test_plugin_example_plate.py", "test_figures.py",
-              "test_bounded_input.py", "test_dask_real.py", "test_study_interrupt.py")
+              "test_bounded_input.py")
 
 
 def pytest_collection_modifyitems(items):

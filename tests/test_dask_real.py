@@ -45,6 +45,18 @@ def _stop(proc: subprocess.Popen) -> None:
             proc.wait(10)
 
 
+def _scheduler_address(file: Path, wait: float = 60.0) -> str:
+    """The address a starting scheduler writes to its scheduler file. dask writes the file in
+    place, so it can exist and still be empty or partial: read until it parses."""
+    deadline = time.time() + wait
+    while time.time() < deadline:
+        try:
+            return json.loads(file.read_text())["address"]
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            time.sleep(0.1)
+    raise AssertionError(f"the dask scheduler wrote no address to {file} within {wait:g} s")
+
+
 def start_cluster(where: Path, prefix: list[str] = ()) -> tuple[str, list]:
     """A scheduler and one single-threaded worker, both started in ``where``; (address, procs)."""
     where.mkdir(parents=True, exist_ok=True)
@@ -54,10 +66,7 @@ def start_cluster(where: Path, prefix: list[str] = ()) -> tuple[str, list]:
                               "0", "--no-dashboard", "--scheduler-file", str(file)],
                              cwd=where, stdout=log, stderr=log)
     procs = [sched]
-    deadline = time.time() + 60
-    while not file.exists() and time.time() < deadline:
-        time.sleep(0.1)
-    address = json.loads(file.read_text())["address"]
+    address = _scheduler_address(file)
     worker = subprocess.Popen([*prefix, str(BIN / "dask"), "worker", address, "--nworkers", "1",
                                "--nthreads", "1", "--no-dashboard"],
                               cwd=where, stdout=log, stderr=log)
@@ -269,14 +278,11 @@ def test_a_scheduler_without_workers_is_reported_before_anything_is_written(tmp_
                               "0", "--no-dashboard", "--scheduler-file", str(file)],
                              cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        deadline = time.time() + 60
-        while not file.exists() and time.time() < deadline:
-            time.sleep(0.1)
+        address = _scheduler_address(file)
         monkeypatch.setattr(DaskExecutor, "probe_timeout", 2.0)
         out = tmp_path / "out"
         assert main(["study", str(write_study(tmp_path)), "--executor", "dask", "--scheduler",
-                     json.loads(file.read_text())["address"], "--out", str(out),
-                     "--no-progress"]) == 2
+                     address, "--out", str(out), "--no-progress"]) == 2
     finally:
         _stop(sched)
     assert "no dask worker ran a task within 2 s" in capsys.readouterr().err
