@@ -102,11 +102,17 @@ def test_predictor_corrector_relaxes_at_rest_without_moving_the_clock(name, para
 
 
 def test_the_bases_wrap_what_they_move():
-    """Both bases' steps leave every position inside the periodic box."""
+    """Both bases' steps leave every position inside the periodic box: the lattice shifted to
+    the box's edge and drifting across it (a uniform velocity, which neither scheme resists)."""
     for scheme in (_wcsph(), registries()["scheme"].get("projection_isph")()):
         st = _state(scheme)
+        p, nf, L = st.p, st.nf, st.period[0]
+        p.x[:nf] = (p.x[:nf] + 0.45) % L  # the last column within 0.15 of the edge
+        p.vx[:nf] += 0.5
+        x0 = p.x[:nf].copy()
         for _ in range(5):
             scheme.step(st)
+        assert np.any(st.p.x[:nf] < x0 - 0.5 * L)  # some particles did cross the edge
         x, y = st.p.x.copy(), st.p.y.copy()
         wrap(x, y, st.origin, st.period)
         assert np.array_equal(x, st.p.x) and np.array_equal(y, st.p.y)

@@ -191,7 +191,7 @@ def test_continuity_matches_the_time_derivative_of_the_summation_density():
     # summation density along the velocities.
     scheme, st = _box(density="continuity", delta=0.0)
     p, nf = st.p, st.nf
-    scheme._summation(st, p.x, p.y)
+    scheme.summation_density(st, p.x, p.y)
     drho = np.zeros(nf)
     st.passes.continuity_pass(st.kern, st.nl.rows, p.x, p.y, st.period, st.props, p.vx, p.vy,
                               p.rho, nf, 0.0, 0.0, st.wall_prm, drho)
@@ -199,7 +199,7 @@ def test_continuity_matches_the_time_derivative_of_the_summation_density():
     rho = []
     for s in (eps, -eps):
         x, y = (p.x + s * p.vx) % 16, (p.y + s * p.vy) % 16
-        scheme._summation(st, x, y)
+        scheme.summation_density(st, x, y)
         rho.append(p.rho[:nf].copy())
     fd = (rho[0] - rho[1]) / (2 * eps)
     assert np.max(np.abs(drho - fd)) < 1e-7 * np.max(np.abs(fd)) + 1e-9, np.max(np.abs(drho - fd))

@@ -64,6 +64,18 @@ class Scheme(Plugin):
     def prepare(self, state) -> None:
         """Called once before the first step (e.g. to set the target density)."""
 
+    @staticmethod
+    def summation_density(st, x, y) -> None:
+        """Eq. 1 for every particle, walls included, at positions (x, y), into st.p.rho: the
+        neighbour rows at (x, y) first (rebuilt if a particle has moved too far)."""
+        st.neighbors_at(x, y)
+        st.engine.summation_density(x, y)
+
+    def density(self, st, x, y) -> None:
+        """The scheme's density at (x, y) into st.p.rho; the summation density unless the
+        scheme integrates its own."""
+        self.summation_density(st, x, y)
+
     def time_step_bounds_for(self, scene, kernel, viscosity) -> dict[str, tuple[float, str]]:
         """The static bounds on ``scheme.dt`` from the plugins alone, name -> (value, the
         formula with its numbers); none by default. An explicit scheme lists its CFL and

@@ -132,12 +132,6 @@ class DensityHomogenization(PredictorCorrector):
         self.torque_mode = self._torque_mode(st)
         self.torque_free = self.torque_mode != "none"
 
-    def density(self, st, x, y) -> None:
-        """Summation density of every particle, walls included, at positions (x, y), into
-        st.p.rho (the viscous terms read the walls' own when the wall model says so)."""
-        st.neighbors_at(x, y)
-        st.engine.summation_density(x, y)
-
     def correct(self, st, x, y, c, out_x, out_y) -> None:
         """Eq. 4: dv = -C sum_b m_b (p_a + p_b) grad_a W_ab, p = (rho* - rho0) / rho*^2."""
         p, pt = st.p, self.work["pt"]

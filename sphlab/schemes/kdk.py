@@ -46,10 +46,6 @@ class KickDriftKick(Scheme):
         """Forget the cached end-of-step acceleration: the next step evaluates it afresh."""
         self.fresh = False
 
-    def _summation(self, st, x, y) -> None:
-        st.neighbors_at(x, y)
-        st.engine.summation_density(x, y)
-
     def begin_step(self, st, at_rest: bool) -> None:
         """Called first in every step (the relaxation's too); nothing here."""
 

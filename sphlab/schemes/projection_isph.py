@@ -226,11 +226,6 @@ class ProjectionISPH(PredictorCorrector):
                 "ppe_assembly_time_s": s["assembly_s"], "ppe_solve_time_s": s["solve_s"],
                 "ppe_residual_max": s["max_residual"], "shift_max": s["max_shift"]}
 
-    def density(self, st, x, y) -> None:
-        """Summation density of every particle, walls included, at (x, y), into st.p.rho."""
-        st.neighbors_at(x, y)
-        st.engine.summation_density(x, y)
-
     def matrix(self, st):
         """K (CSR, every particle) at the current positions, densities and neighbour table."""
         p, n, w = st.p, len(st.p), self.work

@@ -139,14 +139,10 @@ class TransportVelocityScheme(KickDriftKick):
         self.work = {key: np.zeros(n) for key in ("pr", "pavg", "tvx", "tvy", "xs", "ys")}
         self.work.update({key: np.zeros(nf) for key in ("ax", "ay", "bx", "by", "vax", "vay")})
         self._started = False  # whether the first step of the flow (not the relaxation) ran
-        self._summation(st, st.p.x, st.p.y)
+        self.summation_density(st, st.p.x, st.p.y)
 
     def describe(self, st) -> dict:
         return {"background_pressure": self.pb, "sound_speed": self.c}
-
-    def density(self, st, x, y) -> None:
-        """The summation density at (x, y) into st.p.rho (both schemes' density)."""
-        self._summation(st, x, y)
 
     def _pressure(self, st, at_rest: bool) -> None:
         """Fill work pr (fluid, and walls when their own density counts) and pavg; ``at_rest``:
@@ -157,7 +153,7 @@ class TransportVelocityScheme(KickDriftKick):
         """a and b at the current state into work ax, ay, bx, by (summation density first)."""
         p, w, nf, lp = st.p, self.work, st.nf, self.loops
         self.begin_forces(st)
-        self._summation(st, p.x, p.y)
+        self.summation_density(st, p.x, p.y)
         self._pressure(st, at_rest)
         own, rows = st.wall_model.own_density, st.nl.rows
         vel = (p.vx, p.vy, w["tvx"], w["tvy"])

@@ -167,7 +167,7 @@ class WCSPH(KickDriftKick):
         self.work = {key: np.zeros(n) for key in ("xs", "ys", "pt")}
         self.work.update({key: np.zeros(nf) for key in ("ax", "ay", "vax", "vay", "drho")})
         self._summing = False  # True while relaxing: density() sums in either mode
-        self._summation(st, st.p.x, st.p.y)  # the continuity density starts from it
+        self.summation_density(st, st.p.x, st.p.y)  # the continuity density starts from it
 
     def density(self, st, x, y) -> None:
         """The scheme's density into st.p.rho: summation (Eq. 1) at (x, y); with continuity the
@@ -176,7 +176,7 @@ class WCSPH(KickDriftKick):
             if x is not st.p.x or y is not st.p.y:
                 raise ValueError("a continuity density exists only at the particles' positions")
             return
-        self._summation(st, x, y)
+        self.summation_density(st, x, y)
 
     def forces(self, st, at_rest: bool) -> None:
         """a(x, rho, v) at the current state into work ax, ay (summation density first)."""
@@ -184,7 +184,7 @@ class WCSPH(KickDriftKick):
         self.begin_forces(st)
         own = st.wall_model.own_density
         if prm.density == "summation" or at_rest:
-            self._summation(st, p.x, p.y)
+            self.summation_density(st, p.x, p.y)
         elif own:  # the walls' own density is their summation density, also with continuity
             st.engine.wall_density()
         c2 = self.c * self.c
@@ -233,6 +233,6 @@ class WCSPH(KickDriftKick):
         self._summing = True  # the relaxation runs on the summation density in either mode
         try:
             self.relax_damped(st, steps)
-            self._summation(st, st.p.x, st.p.y)  # the continuity density starts from it
+            self.summation_density(st, st.p.x, st.p.y)  # the continuity density starts from it
         finally:
             self._summing = False
